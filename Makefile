@@ -1,0 +1,31 @@
+# Two commands for a fresh machine with Python 3.11: `make run` (paper pipeline) and `make test`.
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+CORES ?= 2
+
+.PHONY: setup run smoke test verify clean
+
+$(STAMP): requirements.lock pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+run: setup
+	$(BIN)/snakemake --configfile config/config.yaml --cores $(CORES)
+
+smoke: setup
+	$(BIN)/snakemake --configfile config/smoke.yaml --cores $(CORES)
+
+test: setup
+	$(BIN)/pytest
+
+verify: setup
+	$(BIN)/snakemake --cores 1 verify
+
+clean:
+	rm -rf results logs .snakemake

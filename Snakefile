@@ -1,0 +1,28 @@
+# exobalance: balance stability boundaries of Mina v2 (paper 000) and energy-shaping control of
+# backdrivable exoskeletons (paper 002). One rule file per stage in workflow/rules/, one thin
+# script per rule in scripts/, the computations in the package workflow/exobalance/.
+from pathlib import Path
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+REPO = Path(workflow.basedir)
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/model.smk"
+include: "workflow/rules/actuator.smk"
+include: "workflow/rules/compare.smk"
+include: "workflow/rules/verify.smk"
+
+
+rule all:
+    input:
+        rules.model.output,
+        rules.actuator.output,
+        rules.compare.output,

@@ -1,0 +1,37 @@
+# The paper run: paper 000 (Mina v2 BSBs) and paper 002 (energy shaping).
+# Every key is described, with unit and default, in workflow/schemas/config.schema.yaml.
+tables:
+  passive_torque: config/tables/mina_v2/table1_passive_torque.csv
+  links: config/tables/mina_v2/table2_links.csv
+  joint_ranges: config/tables/mina_v2/table3_joint_ranges.csv
+  dh_joint_map: config/tables/mina_v2/dh_joint_map.csv
+  lla_actuator: config/tables/mina_v2/lla_actuator.csv
+  lla_joint_map: config/tables/mina_v2/lla_joint_map.csv
+  gear_ratio_data: config/tables/mina_v2/lla_gear_ratio_data.csv
+  foot_and_gait: config/tables/mina_v2/foot_and_gait.csv
+  contact_sequence: config/tables/mina_v2/contact_sequence.csv
+  es_exoskeleton_mass: config/tables/energy_shaping/table1_exoskeleton_mass.csv
+  es_biped_body: config/tables/energy_shaping/table2_biped_body.csv
+  es_human_impedance: config/tables/energy_shaping/table2_human_impedance.csv
+  es_pe_shaping_model: config/tables/energy_shaping/table5_pe_shaping_model.csv
+  es_actuator_generations: config/tables/energy_shaping/actuator_generations.csv
+  ref_table2_equivalent: config/tables/reference/mina_v2_table2_equivalent.csv
+  ref_table3_combined: config/tables/reference/mina_v2_table3_combined.csv
+  ref_table3_dh: config/tables/reference/mina_v2_table3_dh.csv
+  ref_mina_numbers: config/tables/reference/mina_v2_numbers.csv
+  ref_es_claims: config/tables/reference/energy_shaping_claims.csv
+  ref_es_table3: config/tables/reference/energy_shaping_table3.csv
+  ref_es_table4: config/tables/reference/energy_shaping_table4.csv
+physics:
+  gravity_mps2: 9.80665
+model:
+  fixed_joint_1_deg: 90
+actuator:
+  gear_ratio_degree: 3
+  figure_angles_rad:
+  - 0.0
+  - -0.6
+  - -1.25
+  - -1.84
+  - -2.3
+  limit_samples: 61

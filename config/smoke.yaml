@@ -1,0 +1,4 @@
+# A few-minute version of the same DAG, used by the tests: only what differs from config.yaml.
+# Run with: snakemake --configfile config/smoke.yaml --cores 2
+actuator:
+  limit_samples: 11

@@ -1,0 +1,21 @@
+"""Stage compare: the paper's numbers beside ours, as Parquet and as the README's Markdown table."""
+import pandas as pd
+
+from exobalance import compare, provenance, stage
+
+
+def main(smk):
+    tables = stage.load_inputs(smk)
+    results = {name: pd.read_parquet(smk.input[name]) for name in ("equivalent", "bounds", "summary", "fit")}
+    rows = (compare.model_rows(results["equivalent"], results["summary"], tables["ref_table2_equivalent"],
+                               tables["ref_mina_numbers"])
+            + compare.bounds_rows(results["bounds"], tables["ref_table3_combined"], tables["ref_table3_dh"])
+            + compare.actuator_rows(results["fit"], tables["ref_mina_numbers"]))
+    table = pd.DataFrame(rows, columns=compare.COLUMNS)
+    provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "compare"))
+    provenance.write_text(compare.to_markdown(table), smk.output.markdown)
+    provenance.write_manifest(smk.output.manifest, smk.output)
+
+
+if __name__ == "__main__":
+    stage.run(main, snakemake)  # noqa: F821 (injected by Snakemake)

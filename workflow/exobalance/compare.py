@@ -1,0 +1,84 @@
+"""Paper versus ours: every paper number the pipeline reproduces, with the difference.
+
+Each row carries the tolerance implied by the precision the paper prints the value with (half a
+unit of its last digit) and whether ours agrees within it; `note` says why where they differ.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+# The robot and human COMs are printed to 0.01 cm as well: their rounding (<= 0.005 cm in a
+# mass-weighted mean) adds to the output's own (0.005 cm), so agreement means within 0.01 cm.
+COM_ROUNDING_NOTE = ("beyond the output's print precision (0.005 cm) but within the rounding of the "
+                     "printed robot and human inputs (0.01 cm in all)")
+COLUMNS = ["group", "quantity", "unit", "paper", "ours", "difference", "tolerance", "agrees", "note"]
+
+
+def _row(group, quantity, unit, paper, ours, tolerance, note=""):
+    diff = float(ours) - float(paper)
+    return {"group": group, "quantity": quantity, "unit": unit, "paper": float(paper), "ours": float(ours),
+            "difference": diff, "tolerance": tolerance, "agrees": bool(abs(diff) <= tolerance + 1e-12),
+            "note": note}
+
+
+def model_rows(equivalent: pd.DataFrame, summary: pd.DataFrame, ref_equivalent: pd.DataFrame,
+               numbers: pd.DataFrame) -> list[dict]:
+    ref = numbers.set_index("quantity")["value"]
+    ours = summary.set_index("quantity")["value"]
+    rows = [_row("model", "total mass", "kg", ref["total_mass"], ours["total_mass"], 0.05),
+            _row("model", "weight (= final vertical ground reaction at rest)", "N", ref["weight"],
+                 ours["weight"], 0.05)]
+    eq = equivalent.set_index("link")
+    for r in ref_equivalent.sort_values("link").itertuples():
+        name = f"link {r.link} ({eq.loc[r.link, 'body_part']})"
+        rows.append(_row("Table 2", f"{name} mass m_i", "kg", r.mass_kg, eq.loc[r.link, "mass_kg"], 0.0005))
+        for axis in ("x", "y"):
+            paper, ours = getattr(r, f"com_{axis}_cm"), 100 * eq.loc[r.link, f"com_{axis}_m"]
+            note = COM_ROUNDING_NOTE if abs(ours - paper) > 0.005 else ""
+            rows.append(_row("Table 2", f"{name} COM {axis}_i", "cm", paper, ours, 0.01, note))
+    return rows
+
+
+def bounds_rows(bounds: pd.DataFrame, ref_combined: pd.DataFrame, ref_dh: pd.DataFrame) -> list[dict]:
+    rows = []
+    combined = bounds.drop_duplicates("anatomical_joint").set_index("anatomical_joint")
+    for r in ref_combined.itertuples():
+        rows.append(_row("Table 3", f"combined {r.joint} min", "deg", r.min_deg,
+                         combined.loc[r.joint, "anatomical_min_deg"], 0.0))
+        rows.append(_row("Table 3", f"combined {r.joint} max", "deg", r.max_deg,
+                         combined.loc[r.joint, "anatomical_max_deg"], 0.0))
+    b = bounds.set_index("dh_joint")
+    for r in ref_dh.sort_values("dh_joint").itertuples():
+        rows.append(_row("Table 3", f"theta_{r.dh_joint} lower", "deg", r.lower_deg, b.loc[r.dh_joint, "lower_deg"], 0.0))
+        rows.append(_row("Table 3", f"theta_{r.dh_joint} upper", "deg", r.upper_deg, b.loc[r.dh_joint, "upper_deg"], 0.0))
+    return rows
+
+
+def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
+    ref = numbers.set_index("quantity")
+    f = fit.iloc[0]
+    coeffs = [f[f"c{k}"] for k in range(4)]
+    note = ("fit to the shipped table, which samples the published polynomial: "
+            "agreement shows the fit works, not that it matches the paper's unpublished data")
+    rows = [_row("actuator", f"gear ratio c{k}", ref.loc[f"gear_ratio_c{k}", "unit"],
+                 ref.loc[f"gear_ratio_c{k}", "value"], coeffs[k], 0.005, note) for k in range(4)]
+    value = ref["value"]
+    rows += [
+        _row("actuator", "no-load speed omega_max", "rad/s", value["no_load_speed"], f["no_load_speed_radps"],
+             0.005, "3,340 rpm x 2 pi / 60"),
+        _row("actuator", "gear ratio minimum over the data range", "1", value["gear_ratio_min"], f["ratio_min"],
+             0.5, f"at theta_A = {f['ratio_min_at_rad']:.3f} rad"),
+        _row("actuator", "gear ratio maximum over the data range", "1", value["gear_ratio_max"], f["ratio_max"],
+             0.5, f"at theta_A = {f['ratio_max_at_rad']:.3f} rad"),
+        _row("actuator", f"gear ratio at mid-stroke ({f['mid_stroke_rad']:g} rad)", "1",
+             value["gear_ratio_mid_stroke"], f["ratio_mid_stroke"], 0.5, "the paper: ~46"),
+    ]
+    return rows
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    lines = ["| quantity | unit | paper | ours | difference | agrees | note |", "|---|---|---|---|---|---|---|"]
+    for r in df.itertuples():
+        lines.append(f"| {r.quantity} | {r.unit} | {r.paper:g} | {r.ours:.6g} | {r.difference:+.2g} | "
+                     f"{'yes' if r.agrees else '**no**'} | {r.note} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,28 @@
+# Checks that run before any job: the config against its schema, every table against its spec.
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from exobalance import provenance
+from exobalance.tables import TableError, load_all
+
+validate(config, "../schemas/config.schema.yaml")
+
+try:
+    TABLES = load_all(config["tables"])
+except TableError as err:
+    raise WorkflowError(f"invalid parameter table: {err}") from None
+
+PACKAGE_DIR = REPO / "workflow" / "exobalance"
+
+
+def code_hash(stage):
+    """Hash of the package modules that scripts/<stage>.py uses: a param, so edits rerun the stage."""
+    return provenance.code_hash(REPO / "scripts" / f"{stage}.py", PACKAGE_DIR)
+
+
+def table(name):
+    return config["tables"][name]
+
+
+def stage_log(stage):
+    return f"logs/{stage}.log"

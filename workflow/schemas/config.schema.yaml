@@ -1,0 +1,186 @@
+# JSON schema of config/config.yaml, checked (and defaults filled) before any job runs.
+$schema: https://json-schema.org/draft/2020-12/schema
+description: exobalance workflow configuration. Every key has a description, a unit and a default; paths are relative
+  to the repository root.
+type: object
+additionalProperties: false
+properties:
+  tables:
+    type: object
+    description: Parameter and reference tables (CSV, units in the column names); each is validated before any job
+      runs.
+    unit: path
+    default: {}
+    additionalProperties: false
+    properties:
+      passive_torque:
+        type: string
+        description: 'Paper 000 Table 1: human passive joint torque parameters (eq. 6)'
+        unit: path
+        default: config/tables/mina_v2/table1_passive_torque.csv
+      links:
+        type: string
+        description: 'Paper 000 Table 2: robot and human link lengths, masses and local COM vectors'
+        unit: path
+        default: config/tables/mina_v2/table2_links.csv
+      joint_ranges:
+        type: string
+        description: 'Paper 000 Table 3: human and robot anatomical ranges of motion'
+        unit: path
+        default: config/tables/mina_v2/table3_joint_ranges.csv
+      dh_joint_map:
+        type: string
+        description: 'Paper 000 eqs. 7 and 10: DH joint to anatomical joint signs and offsets'
+        unit: path
+        default: config/tables/mina_v2/dh_joint_map.csv
+      lla_actuator:
+        type: string
+        description: 'Paper 000: LLA no-load speed, stall torque and output range'
+        unit: path
+        default: config/tables/mina_v2/lla_actuator.csv
+      lla_joint_map:
+        type: string
+        description: 'Paper 000 eqs. 4-5: actuator space to anatomical joint space'
+        unit: path
+        default: config/tables/mina_v2/lla_joint_map.csv
+      gear_ratio_data:
+        type: string
+        description: 'Gear ratio data (output angle, ratio) for the cubic fit; shipped: sampled from the paper''s
+          published fit, point it at measured data'
+        unit: path
+        default: config/tables/mina_v2/lla_gear_ratio_data.csv
+      foot_and_gait:
+        type: string
+        description: 'Paper 000: foot and contact dimensions a, b, c and the reference gait geometry and timing'
+        unit: path
+        default: config/tables/mina_v2/foot_and_gait.csv
+      contact_sequence:
+        type: string
+        description: 'Paper 000: contact sequence of feet and crutches over three steps'
+        unit: path
+        default: config/tables/mina_v2/contact_sequence.csv
+      es_exoskeleton_mass:
+        type: string
+        description: 'Paper 002 Table 1: knee-ankle exoskeleton component masses'
+        unit: path
+        default: config/tables/energy_shaping/table1_exoskeleton_mass.csv
+      es_biped_body:
+        type: string
+        description: 'Paper 002 Table 2: 8-DOF biped masses, inertias, lengths and slope'
+        unit: path
+        default: config/tables/energy_shaping/table2_biped_body.csv
+      es_human_impedance:
+        type: string
+        description: 'Paper 002 Table 2: human joint impedance gains and equilibria (eq. 45)'
+        unit: path
+        default: config/tables/energy_shaping/table2_human_impedance.csv
+      es_pe_shaping_model:
+        type: string
+        description: 'Paper 002 Table 5: PE-shaping controller model parameters (eq. 47)'
+        unit: path
+        default: config/tables/energy_shaping/table5_pe_shaping_model.csv
+      es_actuator_generations:
+        type: string
+        description: 'Paper 002: actuator specifications of Generations 0, 1 and 2'
+        unit: path
+        default: config/tables/energy_shaping/actuator_generations.csv
+      ref_table2_equivalent:
+        type: string
+        description: 'Reference: paper 000 Table 2 equivalent columns as printed'
+        unit: path
+        default: config/tables/reference/mina_v2_table2_equivalent.csv
+      ref_table3_combined:
+        type: string
+        description: 'Reference: paper 000 Table 3 combined-system ranges as printed'
+        unit: path
+        default: config/tables/reference/mina_v2_table3_combined.csv
+      ref_table3_dh:
+        type: string
+        description: 'Reference: paper 000 Table 3 DH bounds as printed'
+        unit: path
+        default: config/tables/reference/mina_v2_table3_dh.csv
+      ref_mina_numbers:
+        type: string
+        description: 'Reference: single numbers stated in paper 000'
+        unit: path
+        default: config/tables/reference/mina_v2_numbers.csv
+      ref_es_claims:
+        type: string
+        description: 'Reference: actuator numbers stated in paper 002'
+        unit: path
+        default: config/tables/reference/energy_shaping_claims.csv
+      ref_es_table3:
+        type: string
+        description: 'Reference: paper 002 Table 3 gait results'
+        unit: path
+        default: config/tables/reference/energy_shaping_table3.csv
+      ref_es_table4:
+        type: string
+        description: 'Reference: paper 002 Table 4 Froude analysis'
+        unit: path
+        default: config/tables/reference/energy_shaping_table4.csv
+  physics:
+    type: object
+    description: Physical constants.
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      gravity_mps2:
+        type: number
+        exclusiveMinimum: 0
+        description: Gravitational acceleration along -Y.
+        unit: m/s^2
+        default: 9.80665
+  model:
+    type: object
+    description: Equivalent DH model (stage model).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      fixed_joint_1_deg:
+        type: number
+        minimum: -180
+        maximum: 180
+        description: Angle of the fixed DH joint 1 (link 1 from the leading sole up to the ankle; paper 000 Figure
+          6).
+        unit: deg
+        default: 90
+  actuator:
+    type: object
+    description: LLA actuator model (stage actuator).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      gear_ratio_degree:
+        type: integer
+        minimum: 1
+        maximum: 6
+        description: 'Degree of the least-squares polynomial fit R(theta_A) (the paper: cubic).'
+        unit: '-'
+        default: 3
+      figure_angles_rad:
+        type: array
+        minItems: 1
+        items:
+          type: number
+          minimum: -6.3
+          maximum: 6.3
+        description: Output angles theta_A at which Figure 3 draws the torque-velocity hexagon.
+        unit: rad
+        default:
+        - 0.0
+        - -0.6
+        - -1.25
+        - -1.84
+        - -2.3
+      limit_samples:
+        type: integer
+        minimum: 2
+        maximum: 100000
+        description: Angles per DH joint at which results/actuator/joint_limits.parquet samples the limits of eqs.
+          9 and 12.
+        unit: '-'
+        default: 61
