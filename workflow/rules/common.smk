@@ -1,4 +1,6 @@
 # Checks that run before any job: the config against its schema, every table against its spec.
+import mimetypes
+
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
@@ -11,6 +13,8 @@ try:
     TABLES = load_all(config["tables"])
 except TableError as err:
     raise WorkflowError(f"invalid parameter table: {err}") from None
+
+mimetypes.add_type("application/vnd.apache.parquet", ".parquet")  # for `snakemake --report`
 
 PACKAGE_DIR = REPO / "workflow" / "exobalance"
 

@@ -1,0 +1,51 @@
+"""Shared fixtures: the paper run's tables, chain parameters, the CasADi chain, the Pinocchio model."""
+from pathlib import Path
+
+import pytest
+import yaml
+
+from exobalance import chain, model, pinocchio_model, tables
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+
+
+def table_path(name: str) -> Path:
+    return REPO / CONFIG["tables"][name]
+
+
+@pytest.fixture(scope="session")
+def paper_tables():
+    return {name: tables.load_table(table_path(name), name) for name in CONFIG["tables"]}
+
+
+@pytest.fixture(scope="session")
+def built(paper_tables):
+    """(ChainParameters, equivalent links, DH bounds) of the paper run."""
+    return model.build_parameters(paper_tables, CONFIG["model"]["fixed_joint_1_deg"],
+                                  CONFIG["physics"]["gravity_mps2"])
+
+
+@pytest.fixture(scope="session")
+def params(built):
+    return built[0]
+
+
+@pytest.fixture(scope="session")
+def planar_chain(params):
+    return chain.PlanarChain(params)
+
+
+@pytest.fixture(scope="session")
+def foot(paper_tables):
+    return paper_tables["foot_and_gait"].iloc[0]
+
+
+@pytest.fixture(scope="session")
+def points(params, foot):
+    return pinocchio_model.foot_points(foot["heel_length_a_m"], foot["toe_length_b_m"], params.lengths[0])
+
+
+@pytest.fixture(scope="session")
+def pin_model(params, points):
+    return pinocchio_model.build_model(params, points)

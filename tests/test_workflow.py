@@ -1,0 +1,206 @@
+"""The whole workflow on the smoke config, in a copy of the repository: outputs, provenance,
+manifests, what reruns after an edit, and errors before any job runs."""
+import os
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from exobalance import provenance
+
+from conftest import REPO
+
+SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
+IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "logs", ".snakemake", "__pycache__", "*.egg-info",
+                                ".pytest_cache")
+STAGE_OUTPUTS = {
+    "model": ["results/model/equivalent_model.parquet", "results/model/joint_bounds.parquet",
+              "results/model/summary.parquet"],
+    "actuator": ["results/actuator/gear_ratio_fit.parquet", "results/actuator/joint_limits.parquet"],
+    "compare": ["results/compare/paper_vs_ours.parquet"],
+}
+
+
+def copy_repo(dest: Path) -> Path:
+    shutil.copytree(REPO, dest, ignore=IGNORE)
+    return dest
+
+
+def snakemake(workdir: Path, *args, configs=(), check=True):
+    """Run snakemake on the smoke config (plus `configs` on top of it) in `workdir`."""
+    cmd = [SNAKEMAKE, "--cores", "2", *args, "--configfile", "config/smoke.yaml", *map(str, configs)]
+    done = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+    if check and done.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed:\n{done.stdout}\n{done.stderr}")
+    return done
+
+
+def planned_jobs(workdir: Path, *args, configs=()) -> set[str]:
+    """The rules a dry run would execute (its 'Job stats' table)."""
+    out = snakemake(workdir, "--dry-run", *args, configs=configs).stdout
+    if "Nothing to be done" in out:
+        return set()
+    table = out.split("Job stats:", 1)[1].split("total", 1)[0]
+    return {m.group(1) for m in re.finditer(r"^(\w+)\s+\d+\s*$", table, re.M)} - {"job"}
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    workdir = copy_repo(tmp_path_factory.mktemp("smoke") / "repo")
+    snakemake(workdir)
+    return workdir
+
+
+class EditedFile:
+    """Edit a file's bytes for the length of a `with` block, then restore its content and mtime."""
+
+    def __init__(self, path: Path, edit_bytes):
+        self.path, self.edit = path, edit_bytes
+
+    def __enter__(self):
+        self.data, self.stat = self.path.read_bytes(), self.path.stat()
+        self.path.write_bytes(self.edit(self.data))
+        return self.path
+
+    def __exit__(self, *exc):
+        self.path.write_bytes(self.data)
+        os.utime(self.path, ns=(self.stat.st_atime_ns, self.stat.st_mtime_ns))
+
+
+def text_edit(edit):
+    return lambda data: edit(data.decode()).encode()
+
+
+def test_smoke_run_writes_every_output(smoke_run):
+    for outputs in STAGE_OUTPUTS.values():
+        for out in outputs:
+            assert (smoke_run / out).is_file(), out
+    for extra in ("results/model/mina_v2_equivalent.urdf", "results/figures/fig03_actuator_limits.pdf",
+                  "results/figures/fig03_actuator_limits.png", "results/compare/paper_vs_ours.md"):
+        assert (smoke_run / extra).stat().st_size > 0
+    assert planned_jobs(smoke_run) == set()
+
+
+def test_report_registers_every_figure_and_table(smoke_run):
+    """The zipped report holds exactly the registered files: every figure and table, no manifest."""
+    snakemake(smoke_run, "--report", "results/report.zip")
+    with zipfile.ZipFile(smoke_run / "results/report.zip") as report:
+        files = {Path(name).name for name in report.namelist() if "/data/raw/" in name}
+    produced = {p.name for p in (smoke_run / "results").rglob("*") if p.suffix in (".parquet", ".pdf", ".png")}
+    assert produced <= files
+    assert {"mina_v2_equivalent.urdf", "paper_vs_ours.md"} <= files
+    assert "MANIFEST.sha256" not in files
+
+
+def test_paper_comparison_agrees(smoke_run):
+    table = pd.read_parquet(smoke_run / "results/compare/paper_vs_ours.parquet")
+    assert len(table) >= 2 + 21 + 18 + 8
+    assert table["agrees"].all(), table[~table["agrees"]]
+
+
+def test_outputs_carry_provenance(smoke_run):
+    for stage, outputs in STAGE_OUTPUTS.items():
+        for out in outputs:
+            meta = provenance.read_provenance(smoke_run / out)
+            assert meta["stage"] == stage
+            assert meta["source_sha256"] == provenance.code_hash(smoke_run / "scripts" / f"{stage}.py",
+                                                                 smoke_run / "workflow" / "exobalance")
+            assert len(meta["config_sha256"]) == 64
+            assert meta["dependencies"]["casadi"] and meta["dependencies"]["pin"]
+            for path, digest in meta["inputs"].items():
+                assert provenance.sha256_file(smoke_run / path) == digest
+    assert provenance.read_provenance(smoke_run / STAGE_OUTPUTS["actuator"][1])["params"]["limit_samples"] == 11
+
+
+def test_verify_passes_then_names_a_changed_file(smoke_run):
+    ok = snakemake(smoke_run, "verify")
+    assert "0 problem(s)" in ok.stderr
+    target = smoke_run / "results/actuator/joint_limits.parquet"
+    with EditedFile(target, lambda data: data + b"x"):
+        bad = snakemake(smoke_run, "verify", check=False)
+    assert bad.returncode != 0
+    assert "results/actuator/joint_limits.parquet: changed since it was written" in bad.stderr
+    assert "0 problem(s)" in snakemake(smoke_run, "verify").stderr
+
+
+def _bump_first_number(column):
+    def edit(text):
+        lines = text.splitlines()
+        i = next(k for k, line in enumerate(lines) if line and not line.startswith("#"))
+        col = lines[i].split(",").index(column)
+        cells = lines[i + 1].split(",")
+        cells[col] = str(float(cells[col]) * 1.01)
+        lines[i + 1] = ",".join(cells)
+        return "\n".join(lines) + "\n"
+    return edit
+
+
+@pytest.mark.parametrize("path, edit, expected", [
+    ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {"actuator"}),
+    ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {"model"}),
+    ("config/tables/mina_v2/table1_passive_torque.csv", _bump_first_number("B2_Nm"), {"actuator"}),
+    ("config/tables/mina_v2/table3_joint_ranges.csv", _bump_first_number("robot_max_deg"), {"model", "actuator"}),
+    ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {"actuator"}),
+    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {"actuator"}),
+    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {"model"}),
+    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", set()),
+    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {"model", "actuator"}),
+])
+def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
+    with EditedFile(smoke_run / path, text_edit(edit)):
+        assert planned_jobs(smoke_run) == expected | {"compare", "all"}
+    assert planned_jobs(smoke_run) == set()
+
+
+def config_file(tmp_path, text: str) -> Path:
+    path = tmp_path / "override.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
+    override = config_file(tmp_path, "physics:\n  gravity_mps2: 9.81\n")
+    assert planned_jobs(smoke_run, configs=[override]) == {"model", "compare", "all"}
+
+
+def test_a_bad_table_stops_before_any_job(smoke_run, tmp_path):
+    bad = tmp_path / "links.csv"
+    text = (smoke_run / "config/tables/mina_v2/table2_links.csv").read_text()
+    bad.write_text(text.replace("4,upper_body,0.001,2.953,11.2,57.177", "4,upper_body,0.001,-2.953,11.2,57.177"))
+    override = config_file(tmp_path, f"tables:\n  links: {bad}\n")
+    done = snakemake(smoke_run, "--forceall", configs=[override], check=False)
+    assert done.returncode != 0
+    message = done.stdout + done.stderr
+    assert f"{bad}: data row 4 (link=4): column 'robot_mass_kg' = '-2.953' must be a finite number >= 0" in message
+    assert "rule model" not in message and "localrule" not in message
+
+
+def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
+    override = config_file(tmp_path, "physics:\n  gravity_mps2: -1.0\n")
+    done = snakemake(smoke_run, "--forceall", configs=[override], check=False)
+    message = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert "-1.0 is less than or equal to the minimum of 0" in message
+    assert "['physics']['gravity_mps2']" in message
+    assert "localrule" not in message
+
+
+def test_measured_gear_ratio_data_changes_downstream_results(tmp_path):
+    """A user's own gear ratio CSV (here: a synthetic flatter curve) replaces the shipped table."""
+    workdir = copy_repo(tmp_path / "repo")
+    measured = workdir / "config/tables/mina_v2/my_measured_gear_ratio.csv"
+    measured.write_text("output_angle_rad,gear_ratio\n" + "".join(
+        f"{a:.3f},{45 + 2 * a + 0.5 * a * a:.4f}\n" for a in [-2.3 + 0.1 * k for k in range(24)]))
+    override = config_file(tmp_path, f"tables:\n  gear_ratio_data: {measured}\n")
+    snakemake(workdir, "results/actuator/gear_ratio_fit.parquet", configs=[override])
+    fit = pd.read_parquet(workdir / "results/actuator/gear_ratio_fit.parquet").iloc[0]
+    assert [fit.c0, fit.c1, fit.c2, fit.c3] == pytest.approx([45, 2, 0.5, 0], abs=1e-3)
+    limits = pd.read_parquet(workdir / "results/actuator/joint_limits.parquet")
+    knee = limits[(limits.dh_joint == 3) & (limits.theta_rad == 0)].iloc[0]
+    assert knee.gear_ratio == pytest.approx(45.0, abs=1e-3)  # theta_3 = 0 is theta_A = 0
+    assert str(measured) in provenance.read_provenance(workdir / "results/actuator/gear_ratio_fit.parquet")["inputs"]
