@@ -103,6 +103,11 @@ def test_paper_comparison_agrees(smoke_run):
     assert table["agrees"].all(), table[~table["agrees"]]
 
 
+def test_readme_shows_the_generated_comparison(smoke_run):
+    table = (smoke_run / "results/compare/paper_vs_ours.md").read_text()
+    assert table in (REPO / "README.md").read_text(), "README's paper-versus-ours table is out of date"
+
+
 def test_outputs_carry_provenance(smoke_run):
     for stage, outputs in STAGE_OUTPUTS.items():
         for out in outputs:

@@ -58,8 +58,7 @@ def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     ref = numbers.set_index("quantity")
     f = fit.iloc[0]
     coeffs = [f[f"c{k}"] for k in range(4)]
-    note = ("fit to the shipped table, which samples the published polynomial: "
-            "agreement shows the fit works, not that it matches the paper's unpublished data")
+    note = "fit to the shipped table sampled from the published polynomial (Figure 2 data unpublished)"
     rows = [_row("actuator", f"gear ratio c{k}", ref.loc[f"gear_ratio_c{k}", "unit"],
                  ref.loc[f"gear_ratio_c{k}", "value"], coeffs[k], 0.005, note) for k in range(4)]
     value = ref["value"]
@@ -79,6 +78,7 @@ def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
 def to_markdown(df: pd.DataFrame) -> str:
     lines = ["| quantity | unit | paper | ours | difference | agrees | note |", "|---|---|---|---|---|---|---|"]
     for r in df.itertuples():
-        lines.append(f"| {r.quantity} | {r.unit} | {r.paper:g} | {r.ours:.6g} | {r.difference:+.2g} | "
+        difference = round(r.difference, 4) + 0.0  # + 0.0: no "-0.0000" (stable across machines)
+        lines.append(f"| {r.quantity} | {r.unit} | {r.paper:g} | {r.ours:.6g} | {difference:+.4f} | "
                      f"{'yes' if r.agrees else '**no**'} | {r.note} |")
     return "\n".join(lines) + "\n"
