@@ -77,22 +77,22 @@ def test_out_of_range_angle_is_rejected(tmp_path):
         tables.load_table(path, "lla_actuator")
 
 
-def test_missing_row_and_duplicate_key_are_rejected(tmp_path):
+def test_missing_row_is_rejected(tmp_path):
     path = _broken(tmp_path, "links", lambda lines, data: lines.pop(data[7]))
     with pytest.raises(TableError, match="lacks the row"):
         tables.load_table(path, "links")
-    path = _broken(tmp_path, "dh_joint_map", lambda lines, data: _set_cell(lines, data, 2, "dh_joint", "2"))
-    with pytest.raises(TableError, match="more than once"):
-        tables.load_table(path, "dh_joint_map")
 
 
-def test_text_in_numeric_column_and_bad_choice_are_rejected(tmp_path):
-    path = _broken(tmp_path, "links", lambda lines, data: _set_cell(lines, data, 1, "robot_com_x_cm", "abc"))
-    with pytest.raises(TableError, match="'abc' is not a number"):
-        tables.load_table(path, "links")
-    path = _broken(tmp_path, "contact_sequence", lambda lines, data: _set_cell(lines, data, 1, "left_foot", "maybe"))
-    with pytest.raises(TableError, match="must be 'off' or a positive placement number"):
-        tables.load_table(path, "contact_sequence")
+@pytest.mark.parametrize("name, row, column, value, message", [
+    ("dh_joint_map", 2, "dh_joint", "2", "more than once"),
+    ("links", 1, "robot_com_x_cm", "abc", "'abc' is not a number"),
+    ("contact_sequence", 1, "left_foot", "maybe", "must be 'off' or a positive placement number"),
+    ("dh_joint_map", 1, "side", "middle", "must be one of right, left"),
+])
+def test_bad_cell_is_rejected(tmp_path, name, row, column, value, message):
+    path = _broken(tmp_path, name, lambda lines, data: _set_cell(lines, data, row, column, value))
+    with pytest.raises(TableError, match=re.escape(message)):
+        tables.load_table(path, name)
 
 
 def test_missing_file_and_unknown_key_are_rejected(tmp_path):
