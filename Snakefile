@@ -17,6 +17,7 @@ REPO = Path(workflow.basedir)
 include: "workflow/rules/common.smk"
 include: "workflow/rules/model.smk"
 include: "workflow/rules/actuator.smk"
+include: "workflow/rules/workspace.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/verify.smk"
 
@@ -25,4 +26,5 @@ rule all:
     input:
         rules.model.output,
         rules.actuator.output,
+        expand(rules.workspace.output, mode=["single", "double"]),
         rules.compare.output,

@@ -35,3 +35,22 @@ actuator:
   - -1.84
   - -2.3
   limit_samples: 61
+workspace:
+  grid_spacing_m: 0.02
+  bsb_rows_m:
+  - 1.0
+  bsb_all_rows: false
+  samples: 400000
+  at_bound_probability: 0.2
+  sample_band_m: 0.0025
+  starts: 4
+  max_heel_up_deg: 90
+  boundary_bin_m: 0.01
+  seed: 20181015
+  sensitivity_offsets_m:
+  - -0.02
+  - -0.015
+  - -0.01
+  - -0.005
+  - 0.005
+  - 0.01

@@ -2,3 +2,6 @@
 # Run with: snakemake --configfile config/smoke.yaml --cores 2
 actuator:
   limit_samples: 11
+workspace:
+  samples: 30000
+  starts: 2

@@ -22,7 +22,7 @@ from . import __version__
 
 PACKAGE = "exobalance"
 METADATA_KEY = b"exobalance"
-MANIFEST = "MANIFEST.sha256"
+MANIFEST = "MANIFEST.sha256"  # one per stage; a stage of several jobs writes MANIFEST.<job>.sha256
 DEPENDENCIES = ("numpy", "scipy", "pandas", "pyarrow", "casadi", "pin", "matplotlib", "snakemake")
 
 
@@ -158,7 +158,7 @@ def write_manifest(manifest, outputs) -> None:
 def verify_manifests(results_dir) -> tuple[list[str], int]:
     """Re-hash every file listed in results/*/MANIFEST.sha256: (problems, files checked)."""
     problems, checked = [], 0
-    manifests = sorted(Path(results_dir).glob(f"*/{MANIFEST}"))
+    manifests = sorted(Path(results_dir).glob("*/MANIFEST*.sha256"))
     if not manifests:
         problems.append(f"{results_dir}: no {MANIFEST} found; run the workflow first")
     for manifest in manifests:

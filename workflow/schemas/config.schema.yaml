@@ -184,3 +184,96 @@ properties:
           9 and 12.
         unit: '-'
         default: 61
+  workspace:
+    type: object
+    description: Contact-specific COM workspaces (stage workspace).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      grid_spacing_m:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.5
+        description: 'Spacing of the rectangular COM sample grid, in X and Y; the grid is anchored at 0 (paper:
+          2 cm).'
+        unit: m
+        default: 0.02
+      bsb_rows_m:
+        type: array
+        items:
+          type: number
+        description: 'Grid rows Y whose points the BSB stage uses (paper: the row Y = 1.00 m).'
+        unit: m
+        default:
+        - 1.0
+      bsb_all_rows:
+        type: boolean
+        description: Use every grid row for the BSB stage instead of bsb_rows_m (a full BSB map).
+        unit: '-'
+        default: false
+      samples:
+        type: integer
+        minimum: 100
+        maximum: 100000000
+        description: Joint-space draws for the sampled workspace (feasible ones are kept).
+        unit: '-'
+        default: 400000
+      at_bound_probability:
+        type: number
+        minimum: 0
+        maximum: 1
+        description: Probability that a drawn joint sits at one of its limits, where the workspace boundary lies.
+        unit: '-'
+        default: 0.2
+      sample_band_m:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.1
+        description: Half-width of the Y band of cloud points that gives a row's sampled X range.
+        unit: m
+        default: 0.0025
+      starts:
+        type: integer
+        minimum: 1
+        maximum: 100
+        description: Starts per row and side of the constrained optimization of the COM X extremes.
+        unit: '-'
+        default: 4
+      max_heel_up_deg:
+        type: number
+        minimum: 0
+        exclusiveMaximum: 180
+        description: 'Largest heel-up pitch of the trailing foot about its metatarsal point in double contact (paper:
+          left free; 90 = foot vertical).'
+        unit: deg
+        default: 90
+      boundary_bin_m:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.1
+        description: Y bin width of the sampled cloud's outline.
+        unit: m
+        default: 0.01
+      seed:
+        type: integer
+        minimum: 0
+        description: Seed of the random draws, so that a run is reproducible.
+        unit: '-'
+        default: 20181015
+      sensitivity_offsets_m:
+        type: array
+        items:
+          type: number
+          minimum: -0.5
+          maximum: 0.5
+        description: Offsets from each BSB row at which the X range is also optimized, to show its sensitivity to
+          Y.
+        unit: m
+        default:
+        - -0.02
+        - -0.015
+        - -0.01
+        - -0.005
+        - 0.005
+        - 0.01

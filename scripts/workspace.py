@@ -1,0 +1,31 @@
+"""Stage workspace: the COM workspace of one contact mode, sampled and optimized, and its grid."""
+import numpy as np
+
+from exobalance import chain, model, provenance, stage, workspace
+
+
+def main(smk):
+    tables = stage.load_inputs(smk)
+    p = smk.params
+    params, _, _ = model.build_parameters(tables, p.fixed_joint_1_deg, p.gravity_mps2)
+    planar = chain.PlanarChain(params)
+    geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], p.max_heel_up_deg)
+    contact = workspace.ContactKinematics(planar, geometry, smk.wildcards.mode)
+    rng = np.random.default_rng(p.seed)
+    Q = workspace.sample_configurations(planar, contact, p.samples, rng, p.at_bound_probability)
+    cloud = workspace.cloud_table(planar, Q)
+    coms = cloud[["com_x_m", "com_y_m"]].to_numpy().T
+    near_bsb_rows = sorted({round(y + dy, 10) for y in p.bsb_rows_m for dy in p.sensitivity_offsets_m})
+    xranges = workspace.x_ranges(planar, contact, Q, coms, p.grid_spacing_m, p.sample_band_m, p.starts, rng,
+                                 near_bsb_rows)
+    prov = provenance.job_provenance(smk, "workspace")
+    provenance.write_table(cloud, smk.output.cloud, prov)
+    provenance.write_table(xranges, smk.output.xrange, prov)
+    provenance.write_table(workspace.boundary(coms, p.boundary_bin_m), smk.output.boundary, prov)
+    provenance.write_table(workspace.grid(xranges, p.grid_spacing_m, p.bsb_rows_m, p.bsb_all_rows),
+                           smk.output.grid, prov)
+    provenance.write_manifest(smk.output.manifest, smk.output)
+
+
+if __name__ == "__main__":
+    stage.run(main, snakemake)  # noqa: F821 (injected by Snakemake)

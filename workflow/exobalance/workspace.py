@@ -1,0 +1,262 @@
+"""Contact-specific COM workspaces (paper 000, "Dynamic Model With Contact Constraints", Figure 9).
+
+Single contact: the leading (right) foot flat at the origin (the chain's fixed base); every body
+point above the ground. Double contact: in addition the trailing (left) foot's toe patch of length
+c lies flat with its front edge at X = -(l_s - b); the foot pitches heel-up (angle >= 0) about the
+metatarsal point at X = -(l_s - b + c), a closed chain.
+
+Two methods that check each other: `sample_*` draws configurations that satisfy the contact
+kinematics exactly (double contact by closing the loop analytically, not by rejection), giving a
+COM point cloud; `ExtremeCOM` finds, for a COM height Y, the minimum and maximum COM X by
+constrained optimization (IPOPT) from several starts.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pandas as pd
+
+from .chain import PlanarChain
+
+MODES = ("single", "double")
+FEASIBILITY_TOL = 1e-7  # m or rad: what counts as meeting a constraint (IPOPT relaxes bounds slightly)
+
+
+@dataclass(frozen=True)
+class ContactGeometry:
+    heel_a: float  # m, ankle ground projection to the heel edge
+    toe_b: float  # m, ... to the toe edge
+    patch_c: float  # m, trailing toe contact patch
+    step_length: float  # m
+    max_heel_up: float  # rad, largest heel-up pitch of the trailing foot
+
+    @property
+    def front_edge_x(self) -> float:
+        return -(self.step_length - self.toe_b)
+
+    @property
+    def metatarsal_x(self) -> float:
+        return -(self.step_length - self.toe_b + self.patch_c)
+
+    @property
+    def metatarsal_local(self) -> np.ndarray:
+        """The metatarsal point in frame 7 (left sole point), along the sole towards the toe."""
+        return np.array([0.0, self.toe_b - self.patch_c])
+
+    @classmethod
+    def from_table(cls, row: pd.Series, max_heel_up_deg: float) -> "ContactGeometry":
+        return cls(float(row["heel_length_a_m"]), float(row["toe_length_b_m"]), float(row["toe_patch_c_m"]),
+                   float(row["step_length_m"]), float(np.deg2rad(max_heel_up_deg)))
+
+
+def heel_up_angle(ang7):
+    """Heel-up pitch of the left foot: 0 when flat (ang_7 = -90 deg), positive heel up."""
+    return -(ang7 + np.pi / 2)
+
+
+class ContactKinematics:
+    """The contact constraints of one mode as one CasADi Function g(q) with bounds lbg <= g <= ubg.
+
+    Rows: the heights of all body points (joints, point masses, the left foot's heel and metatarsal
+    point; >= 0), then in double contact the metatarsal point minus its pinned position (= 0) and
+    the heel-up pitch (in [0, max_heel_up]). The foot plate bends at the metatarsal point (paper:
+    "the foot plate is not rigid"), so its toe patch can always lie on or above the ground and is
+    not a separate point; double contact thus adds constraints to single contact and nothing else."""
+
+    def __init__(self, chain: PlanarChain, geometry: ContactGeometry, mode: str):
+        if mode not in MODES:
+            raise ValueError(f"contact mode must be one of {MODES}, got {mode!r}")
+        self.mode, self.geometry = mode, geometry
+        q = ca.SX.sym("q", 6)
+        positions, angles = chain.frames(q)
+        metatarsal = chain.point(q, ca.DM(geometry.metatarsal_local))
+        heights = [positions[1, :].T, chain.masses(q)[1, :].T, chain.point(q, ca.DM([0.0, -geometry.heel_a]))[1],
+                   metatarsal[1]]
+        n = 16
+        g, lbg, ubg = [ca.vertcat(*heights)], [0.0] * n, [np.inf] * n
+        if mode == "double":
+            g += [metatarsal - ca.DM([geometry.metatarsal_x, 0.0]), heel_up_angle(angles[6])]
+            lbg += [0.0, 0.0, 0.0]
+            ubg += [0.0, 0.0, geometry.max_heel_up]
+        self.g = ca.Function(f"contact_{mode}", [q], [ca.vertcat(*g)])
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+
+    def violation(self, Q: np.ndarray) -> np.ndarray:
+        """Largest constraint violation of each column of Q (6 x n), 0 when feasible."""
+        g = np.asarray(self.g(Q)).reshape(len(self.lbg), -1)
+        return np.maximum(np.maximum(self.lbg[:, None] - g, g - self.ubg[:, None]), 0).max(axis=0)
+
+
+def _wrap_near(angle, centre):
+    """`angle` shifted by multiples of 2 pi into [centre - pi, centre + pi)."""
+    return (angle - centre + np.pi) % (2 * np.pi) - np.pi + centre
+
+
+def close_double_loop(chain: PlanarChain, geometry: ContactGeometry, right: np.ndarray, heel_up: np.ndarray,
+                      lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
+    """Left-leg angles (theta_5, 6, 7) that pin the trailing foot, for each column of the right-leg
+    angles `right` (3 x n) and heel-up pitches `heel_up` (n): two-link inverse kinematics from the
+    left hip to the left ankle. Returns one 6 x n array per knee branch (NaN where unreachable)."""
+    n = right.shape[1]
+    positions, angles = chain.frames(np.vstack([right, np.zeros((3, n))]))
+    # mapped evaluation concatenates the 2 x 7 outputs of the n columns side by side
+    hip = np.asarray(positions).reshape(2, n, 7)[:, :, 3]
+    ang4 = np.asarray(angles).reshape(n, 7)[:, 3]
+    L5, L6, L7 = chain.params.lengths[4:7]
+    ang7 = -np.pi / 2 - heel_up
+    x7 = np.array([np.cos(ang7), np.sin(ang7)])
+    y7 = np.array([-np.sin(ang7), np.cos(ang7)])
+    metatarsal = np.array([[geometry.metatarsal_x], [0.0]])
+    ankle = metatarsal - geometry.metatarsal_local[1] * y7 - L7 * x7
+    d = ankle - hip
+    dist = np.hypot(d[0], d[1])
+    with np.errstate(invalid="ignore"):
+        beta = np.arccos((L5 ** 2 + dist ** 2 - L6 ** 2) / (2 * L5 * dist))
+    out = []
+    centre = (lower + upper) / 2
+    for branch in (1.0, -1.0):
+        ang5 = np.arctan2(d[1], d[0]) + branch * beta
+        knee = hip + L5 * np.array([np.cos(ang5), np.sin(ang5)])
+        ang6 = np.arctan2(ankle[1] - knee[1], ankle[0] - knee[0])
+        left = np.array([ang5 - ang4, ang6 - ang5, ang7 - ang6])
+        left = np.array([_wrap_near(left[k], centre[3 + k]) for k in range(3)])
+        out.append(np.vstack([right, left]))
+    return out
+
+
+def _within_bounds(Q, lower, upper):
+    return np.all((Q >= lower[:, None] - 1e-12) & (Q <= upper[:, None] + 1e-12), axis=0)
+
+
+def _draw(lower, upper, n, at_bound, rng):
+    """n draws per coordinate, uniform, except that with probability `at_bound` a coordinate sits at
+    one of its bounds: the workspace boundary lies where joints are at their limits, which uniform
+    draws in several dimensions reach only rarely."""
+    lower, upper = np.asarray(lower, float)[:, None], np.asarray(upper, float)[:, None]
+    x = rng.uniform(lower, upper, (len(lower), n))
+    pinned = rng.random(x.shape) < at_bound
+    return np.where(pinned, np.where(rng.random(x.shape) < 0.5, lower, upper), x)
+
+
+def sample_configurations(chain: PlanarChain, contact: ContactKinematics, n: int, rng: np.random.Generator,
+                          at_bound: float = 0.2) -> np.ndarray:
+    """Feasible configurations (6 x k) of the contact mode from n draws (see `_draw`)."""
+    lower, upper = chain.params.lower, chain.params.upper
+    if contact.mode == "single":
+        candidates = [_draw(lower, upper, n, at_bound, rng)]
+    else:
+        drawn = _draw(np.r_[lower[:3], 0.0], np.r_[upper[:3], contact.geometry.max_heel_up], n, at_bound, rng)
+        right, heel_up = drawn[:3], drawn[3]
+        candidates = close_double_loop(chain, contact.geometry, right, heel_up, lower, upper)
+    Q = np.hstack([c[:, np.all(np.isfinite(c), axis=0) & _within_bounds(c, lower, upper)] for c in candidates])
+    return Q[:, contact.violation(Q) <= 1e-9]
+
+
+class ExtremeCOM:
+    """min / max COM X at a given COM height Y: IPOPT problems built once per mode, with (Y, sign) as
+    parameters. Each start is solved twice, as a cold start (IPOPT pushes it off the joint limits,
+    which can lead into another basin) and as a warm start that stays close to it (tiny bound push
+    and barrier parameter); the best solution that meets every constraint wins."""
+
+    WARM = {"ipopt.bound_push": 1e-9, "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-5}
+
+    def __init__(self, chain: PlanarChain, contact: ContactKinematics, ipopt_options: dict | None = None):
+        q = ca.SX.sym("q", 6)
+        p = ca.SX.sym("p", 2)  # (Y, sign): minimize sign * com_x
+        com = chain.com(q)
+        nlp = {"x": q, "p": p, "f": p[1] * com[0], "g": ca.vertcat(com[1] - p[0], contact.g(q))}
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
+                   "ipopt.max_iter": 300, "ipopt.bound_relax_factor": 1e-10, **(ipopt_options or {})}
+        self.solvers = [ca.nlpsol("extreme_com_cold", "ipopt", nlp, options),
+                        ca.nlpsol("extreme_com_warm", "ipopt", nlp, {**options, **self.WARM})]
+        self.lbg = np.concatenate([[0.0], contact.lbg])
+        self.ubg = np.concatenate([[0.0], contact.ubg])
+        self.lower, self.upper = chain.params.lower, chain.params.upper
+        self.com, self.contact = chain.com, contact
+
+    def solve(self, y: float, sign: float, starts: np.ndarray) -> dict:
+        """Best solution over the starts (columns of a 6 x k array) that meets every constraint."""
+        best = {"status": "infeasible", "x": np.nan, "q": np.full(6, np.nan), "successful_starts": 0,
+                "starts": starts.shape[1]}
+        for q0 in starts.T:
+            found = False
+            for solver in self.solvers:
+                sol = solver(x0=q0, p=[y, sign], lbx=self.lower, ubx=self.upper, lbg=self.lbg, ubg=self.ubg)
+                q = np.asarray(sol["x"]).ravel()
+                com = np.asarray(self.com(q)).ravel()
+                if not (solver.stats()["success"] and abs(com[1] - y) <= FEASIBILITY_TOL
+                        and self.contact.violation(q[:, None])[0] <= FEASIBILITY_TOL):
+                    continue
+                found = True
+                if best["status"] != "optimal" or sign * com[0] < sign * best["x"]:
+                    best.update(status="optimal", x=float(com[0]), q=q)
+            best["successful_starts"] += found
+        return best
+
+
+def grid_rows(y_min: float, y_max: float, spacing: float) -> np.ndarray:
+    """Multiples of `spacing` in [y_min, y_max] (the grid is anchored at 0, so X = 0 is a grid column)."""
+    k = np.arange(np.ceil(y_min / spacing - 1e-9), np.floor(y_max / spacing + 1e-9) + 1)
+    return np.round(k * spacing, 10)
+
+
+def x_ranges(chain: PlanarChain, contact: ContactKinematics, cloud: np.ndarray, coms: np.ndarray,
+             spacing: float, band: float, n_starts: int, rng: np.random.Generator,
+             extra_rows=()) -> pd.DataFrame:
+    """Per grid row Y (and per extra row, `grid_row` False): the sampled X range (cloud points
+    within +-band of Y) and the optimized one, with how it was obtained."""
+    extreme = ExtremeCOM(chain, contact)
+    rows = grid_rows(coms[1].min() - spacing, coms[1].max() + spacing, spacing)
+    table = []
+    extra = [float(y) for y in extra_rows if not np.isclose(rows, y).any()]
+    for y, on_grid in [(y, True) for y in rows] + [(y, False) for y in extra]:
+        in_band = np.flatnonzero(np.abs(coms[1] - y) <= band)
+        near = in_band if len(in_band) else np.argsort(np.abs(coms[1] - y))[:n_starts]
+        base = {"y_m": y, "grid_row": on_grid, "n_samples": len(in_band)}
+        table.append({**base, "method": "sampled", "status": "sampled" if len(in_band) else "no_samples",
+                      "x_min_m": coms[0, in_band].min() if len(in_band) else np.nan,
+                      "x_max_m": coms[0, in_band].max() if len(in_band) else np.nan,
+                      "starts": 0, "successful_starts": 0})
+        result = {}
+        for sign, side in ((1.0, "min"), (-1.0, "max")):
+            extreme_first = near[np.argsort(sign * coms[0, near])][:1]
+            others = rng.choice(near, min(n_starts - 1, len(near)), replace=False)
+            result[side] = extreme.solve(y, sign, cloud[:, np.unique(np.concatenate([extreme_first, others]))])
+        table.append({**base, "method": "optimized",
+                      "status": "optimal" if all(r["status"] == "optimal" for r in result.values()) else "infeasible",
+                      "x_min_m": result["min"]["x"], "x_max_m": result["max"]["x"],
+                      "starts": result["min"]["starts"] + result["max"]["starts"],
+                      "successful_starts": result["min"]["successful_starts"] + result["max"]["successful_starts"],
+                      **{f"q_{side}_{k + 2}": result[side]["q"][k] for side in ("min", "max") for k in range(6)}})
+    return pd.DataFrame(table)
+
+
+def cloud_table(chain: PlanarChain, Q: np.ndarray) -> pd.DataFrame:
+    """The sampled configurations and their COM, one row each."""
+    com = np.asarray(chain.com(Q))
+    table = pd.DataFrame({"com_x_m": com[0], "com_y_m": com[1]})
+    for k in range(6):
+        table[f"theta_{k + 2}_rad"] = Q[k]
+    return table
+
+
+def boundary(coms: np.ndarray, bin_width: float) -> pd.DataFrame:
+    """The sampled cloud's outline: per Y bin the extreme X (a polygon: x_min upwards, x_max down)."""
+    bins = np.floor(coms[1] / bin_width).astype(int)
+    df = pd.DataFrame({"bin": bins, "x": coms[0], "y": coms[1]})
+    out = df.groupby("bin").agg(y_m=("y", "mean"), x_min_m=("x", "min"), x_max_m=("x", "max"),
+                                n_samples=("x", "size")).reset_index(drop=True)
+    return out
+
+
+def grid(xranges: pd.DataFrame, spacing: float, bsb_rows: list[float], all_rows: bool) -> pd.DataFrame:
+    """The rectangular grid of COM sample points inside the optimized ranges, with the BSB subset."""
+    opt = xranges[(xranges["method"] == "optimized") & (xranges["status"] == "optimal") & xranges["grid_row"]]
+    rows = []
+    for r in opt.itertuples():
+        for x in grid_rows(r.x_min_m, r.x_max_m, spacing):
+            selected = all_rows or any(abs(r.y_m - y) < 1e-9 for y in bsb_rows)
+            rows.append({"com_x_m": x, "com_y_m": r.y_m, "bsb": selected})
+    return pd.DataFrame(rows, columns=["com_x_m", "com_y_m", "bsb"])
