@@ -1,6 +1,7 @@
 """COM workspaces: sampled configurations meet their constraints (checked with Pinocchio), the
 optimized extremes bound the cloud, double contact lies inside single contact."""
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import pytest
 
@@ -80,28 +81,29 @@ def test_optimized_extremes_bound_the_cloud(modes, mode, planar_chain):
             assert sign * best["x"] <= sign * coms[0, i] + 1e-7
 
 
-def _gaps(planar_chain, contact, draws, seed):
-    """Per dense grid row (>= 300 band samples, top row excluded): how far the sampled X extremes
-    lie inside the optimized ones, min side and max side."""
+def _gaps(planar_chain, contact, draws, seed) -> pd.DataFrame:
+    """Per grid row: how far the sampled X extremes lie inside the optimized ones, and the band size."""
     rng = np.random.default_rng(seed)
     Q = ws.sample_configurations(planar_chain, contact, draws, rng)
     ranges = ws.x_ranges(planar_chain, contact, Q, np.asarray(planar_chain.com(Q)), 0.02, 0.0025, 3, rng)
     s = ranges[ranges.grid_row & (ranges.method == "sampled")].set_index("y_m")
     o = ranges[ranges.grid_row & (ranges.method == "optimized")].set_index("y_m")
-    dense = s.index[s.n_samples >= 300][:-1]
-    return np.concatenate([(s.x_min_m - o.x_min_m)[dense], (o.x_max_m - s.x_max_m)[dense]])
+    return pd.DataFrame({"min_side": s.x_min_m - o.x_min_m, "max_side": o.x_max_m - s.x_max_m, "n": s.n_samples})
 
 
 @pytest.mark.parametrize("mode", ws.MODES)
 def test_sampled_ranges_converge_to_the_optimized_ones(planar_chain, geometry, mode):
     """Sampling resolution: with 200,000 draws the sampled range lies within 6 cm inside the
-    optimized one on every dense row (a little outside is the +-2.5 mm band), and closer on
-    average than with 50,000 draws."""
+    optimized one on every dense row (>= 300 band samples, top row excluded; a little outside is
+    the +-2.5 mm band), and closer on average than with 50,000 draws on the same rows."""
     contact = ws.ContactKinematics(planar_chain, geometry, mode)
     coarse, fine = _gaps(planar_chain, contact, 50000, 1), _gaps(planar_chain, contact, 200000, 2)
-    assert len(fine) >= 20
-    assert fine.min() > -0.01 and fine.max() < 0.06
-    assert fine.mean() < coarse.mean()
+    rows = fine.index[fine.n >= 300][:-1]
+    fine_gaps = fine.loc[rows, ["min_side", "max_side"]].to_numpy()
+    coarse_gaps = coarse.reindex(rows)[["min_side", "max_side"]].to_numpy()
+    assert len(rows) >= 10
+    assert fine_gaps.min() > -0.01 and fine_gaps.max() < 0.06
+    assert np.nanmean(fine_gaps) < np.nanmean(coarse_gaps)
 
 
 def test_double_contact_workspace_lies_inside_single(modes):
