@@ -18,6 +18,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/model.smk"
 include: "workflow/rules/actuator.smk"
 include: "workflow/rules/workspace.smk"
+include: "workflow/rules/gait.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/verify.smk"
 
@@ -27,4 +28,5 @@ rule all:
         rules.model.output,
         rules.actuator.output,
         expand(rules.workspace.output, mode=["single", "double"]),
+        rules.gait.output,
         rules.compare.output,

@@ -22,6 +22,8 @@ tables:
   ref_es_claims: config/tables/reference/energy_shaping_claims.csv
   ref_es_table3: config/tables/reference/energy_shaping_table3.csv
   ref_es_table4: config/tables/reference/energy_shaping_table4.csv
+  gait_waypoints: config/tables/mina_v2/gait_waypoints.csv
+  measured_gait: config/tables/mina_v2/example_measured_gait.csv
 physics:
   gravity_mps2: 9.80665
 model:
@@ -54,3 +56,12 @@ workspace:
   - -0.005
   - 0.005
   - 0.01
+  - 0.015
+  - 0.02
+  - 0.025
+  - 0.03
+gait:
+  source: generated
+  toe_off_plantarflexion_deg: 20
+  trunk_lean_deg: 10
+  samples_per_second: 100

@@ -5,3 +5,6 @@ actuator:
 workspace:
   samples: 30000
   starts: 2
+  grid_spacing_m: 0.05
+gait:
+  samples_per_second: 50

@@ -10,7 +10,10 @@ def main(smk):
     rows = (compare.model_rows(results["equivalent"], results["summary"], tables["ref_table2_equivalent"],
                                tables["ref_mina_numbers"])
             + compare.bounds_rows(results["bounds"], tables["ref_table3_combined"], tables["ref_table3_dh"])
-            + compare.actuator_rows(results["fit"], tables["ref_mina_numbers"]))
+            + compare.actuator_rows(results["fit"], tables["ref_mina_numbers"])
+            + compare.workspace_rows({mode: pd.read_parquet(smk.input[f"{mode}_xrange"]) for mode in ("single", "double")},
+                                     tables["ref_mina_numbers"])
+            + compare.gait_rows(pd.read_parquet(smk.input.gait_checks), tables["ref_mina_numbers"]))
     table = pd.DataFrame(rows, columns=compare.COLUMNS)
     provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "compare"))
     provenance.write_text(compare.to_markdown(table), smk.output.markdown)

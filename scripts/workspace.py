@@ -22,8 +22,9 @@ def main(smk):
     provenance.write_table(cloud, smk.output.cloud, prov)
     provenance.write_table(xranges, smk.output.xrange, prov)
     provenance.write_table(workspace.boundary(coms, p.boundary_bin_m), smk.output.boundary, prov)
-    provenance.write_table(workspace.grid(xranges, p.grid_spacing_m, p.bsb_rows_m, p.bsb_all_rows),
-                           smk.output.grid, prov)
+    grid = workspace.grid(planar, contact, xranges, Q, coms, p.grid_spacing_m, p.bsb_rows_m, p.bsb_all_rows,
+                          p.starts)
+    provenance.write_table(grid, smk.output.grid, prov)
     provenance.write_manifest(smk.output.manifest, smk.output)
 
 

@@ -22,6 +22,10 @@ STAGE_OUTPUTS = {
     "model": ["results/model/equivalent_model.parquet", "results/model/joint_bounds.parquet",
               "results/model/summary.parquet"],
     "actuator": ["results/actuator/gear_ratio_fit.parquet", "results/actuator/joint_limits.parquet"],
+    "workspace": [f"results/workspace/{mode}_{kind}.parquet" for mode in ("single", "double")
+                  for kind in ("cloud", "xrange", "boundary", "grid")],
+    "gait": ["results/gait/joint_trajectories.parquet", "results/gait/com_trajectory.parquet",
+             "results/gait/checks.parquet"],
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
 
@@ -80,8 +84,9 @@ def test_smoke_run_writes_every_output(smoke_run):
     for outputs in STAGE_OUTPUTS.values():
         for out in outputs:
             assert (smoke_run / out).is_file(), out
-    for extra in ("results/model/mina_v2_equivalent.urdf", "results/figures/fig03_actuator_limits.pdf",
-                  "results/figures/fig03_actuator_limits.png", "results/compare/paper_vs_ours.md"):
+    for extra in ("results/model/mina_v2_equivalent.urdf", "results/compare/paper_vs_ours.md",
+                  *(f"results/figures/{fig}.{ext}" for fig in ("fig03_actuator_limits", "fig09_workspaces",
+                                                               "fig10_joint_trajectories") for ext in ("pdf", "png"))):
         assert (smoke_run / extra).stat().st_size > 0
     assert planned_jobs(smoke_run) == set()
 
@@ -97,10 +102,15 @@ def test_report_registers_every_figure_and_table(smoke_run):
     assert "MANIFEST.sha256" not in files
 
 
-def test_paper_comparison_agrees(smoke_run):
+def test_paper_comparison(smoke_run):
+    """Model, tables and actuator agree with the paper; workspace and gait rows are there, finite,
+    and their differences explained in the README."""
     table = pd.read_parquet(smoke_run / "results/compare/paper_vs_ours.parquet")
-    assert len(table) >= 2 + 21 + 18 + 8
-    assert table["agrees"].all(), table[~table["agrees"]]
+    exact = table[table.group.isin(["model", "Table 2", "Table 3", "actuator"])]
+    assert len(exact) == 2 + 21 + 18 + 8
+    assert exact["agrees"].all(), exact[~exact["agrees"]]
+    rest = table[table.group.isin(["workspace", "gait"])]
+    assert len(rest) == 6 and rest.ours.notna().all()
 
 
 def test_readme_shows_the_generated_comparison(smoke_run):
@@ -145,16 +155,24 @@ def _bump_first_number(column):
     return edit
 
 
+MODEL, ACTUATOR, WORKSPACE, GAIT = "model", "actuator", "workspace", "gait"
+
+
 @pytest.mark.parametrize("path, edit, expected", [
-    ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {"actuator"}),
-    ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {"model"}),
-    ("config/tables/mina_v2/table1_passive_torque.csv", _bump_first_number("B2_Nm"), {"actuator"}),
-    ("config/tables/mina_v2/table3_joint_ranges.csv", _bump_first_number("robot_max_deg"), {"model", "actuator"}),
-    ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {"actuator"}),
-    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {"actuator"}),
-    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {"model"}),
+    ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {ACTUATOR}),
+    ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {MODEL, WORKSPACE, GAIT}),
+    ("config/tables/mina_v2/table1_passive_torque.csv", _bump_first_number("B2_Nm"), {ACTUATOR}),
+    ("config/tables/mina_v2/table3_joint_ranges.csv", _bump_first_number("robot_max_deg"),
+     {MODEL, ACTUATOR, WORKSPACE, GAIT}),
+    ("config/tables/mina_v2/gait_waypoints.csv", _bump_first_number("stance_knee_deg"), {GAIT}),
+    ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {ACTUATOR}),
+    ("config/smoke.yaml", lambda t: t.replace("samples_per_second: 50", "samples_per_second: 60"), {GAIT}),
+    ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"), {WORKSPACE, GAIT}),
+    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR}),
+    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT}),
+    ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT}),
     ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", set()),
-    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {"model", "actuator"}),
+    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT}),
 ])
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):
@@ -170,7 +188,7 @@ def config_file(tmp_path, text: str) -> Path:
 
 def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
     override = config_file(tmp_path, "physics:\n  gravity_mps2: 9.81\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {"model", "compare", "all"}
+    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "all"}
 
 
 def test_a_bad_table_stops_before_any_job(smoke_run, tmp_path):

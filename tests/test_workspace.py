@@ -119,22 +119,27 @@ def test_double_contact_workspace_lies_inside_single(modes):
     assert (s.loc[common, "x_max_m"] >= d.loc[common, "x_max_m"] - 1e-7).all()
 
 
-def test_grid_is_inside_the_ranges_and_flags_the_bsb_row(modes):
-    _, _, _, ranges = modes["single"]
-    g = ws.grid(ranges, 0.02, [1.0], False)
-    opt = ranges[(ranges.method == "optimized") & (ranges.status == "optimal")].set_index("y_m")
-    for y, points in g.groupby("com_y_m"):
-        assert points.com_x_m.min() >= opt.loc[y, "x_min_m"] and points.com_x_m.max() <= opt.loc[y, "x_max_m"]
-        np.testing.assert_allclose(np.diff(points.com_x_m), 0.02)
-    assert set(g[g.bsb].com_y_m) == {1.0}
+def test_grid_points_are_reached_and_flag_the_bsb_row(modes, planar_chain):
+    contact, Q, coms, ranges = modes["single"]
+    rows = ranges[(ranges.y_m >= 0.5) & (ranges.y_m <= 1.02)]
+    g = ws.grid(planar_chain, contact, rows, Q, coms, 0.04, [1.0], False, 3)
+    inside = g[g.in_workspace]
+    q = inside[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy().T
+    np.testing.assert_allclose(np.asarray(planar_chain.com(q)), inside[["com_x_m", "com_y_m"]].to_numpy().T,
+                               atol=1e-7)
+    assert contact.violation(q).max() <= 1e-7
+    assert set(g[g.bsb].com_y_m) == {1.0} and g[g.bsb].in_workspace.all()
     assert 0.0 in set(g[g.bsb].com_x_m.round(10))
-    assert ws.grid(ranges, 0.02, [1.0], True).bsb.all()
+    # the hole of the single contact workspace (Y 0.56-0.76 m, around X = 0.1 m) is not reached
+    hole = g[(g.com_y_m == 0.64) & (g.com_x_m.round(10) == 0.12)]
+    assert len(hole) == 1 and not hole.in_workspace.iloc[0]
+    assert ws.grid(planar_chain, contact, rows[rows.y_m == 1.0], Q, coms, 0.04, [1.0], True, 3).bsb.all()
 
 
 def test_double_loop_closure_by_hand(planar_chain, params, geometry):
     """Upright right leg, heel-up 20 deg: the trailing foot's metatarsal point lands on its pin."""
     right = np.deg2rad([[-10.0], [5.0], [-95.0]])
-    for Q in ws.close_double_loop(planar_chain, geometry, right, np.deg2rad([20.0]), params.lower, params.upper):
+    for Q in ws.close_double_loop(planar_chain, geometry, right, np.deg2rad([20.0])):
         if np.all(np.isfinite(Q)):
             point = np.asarray(planar_chain.point(Q[:, 0], geometry.metatarsal_local)).ravel()
             np.testing.assert_allclose(point, [geometry.metatarsal_x, 0.0], atol=1e-12)

@@ -97,6 +97,37 @@ class PlanarChain:
         return np.asarray(wrench).ravel()
 
 
+def _wrap_near(angle, centre):
+    """`angle` shifted by multiples of 2 pi into [centre - pi, centre + pi)."""
+    return (angle - centre + np.pi) % (2 * np.pi) - np.pi + centre
+
+
+def left_leg_ik(chain: PlanarChain, right: np.ndarray, ankle: np.ndarray, ang7: np.ndarray) -> list[np.ndarray]:
+    """Left-leg angles theta_5..7 that put the left ankle at `ankle` (2 x n) with link 7 at the
+    absolute angle `ang7` (n), for right-leg angles `right` (theta_2..4, 3 x n): two-link inverse
+    kinematics from the left hip. One full 6 x n configuration per knee branch, NaN where the ankle
+    is out of reach; angles are wrapped to the middle of each joint's range."""
+    n = right.shape[1]
+    positions, angles = chain.frames(np.vstack([right, np.zeros((3, n))]))
+    # mapped evaluation concatenates the 2 x 7 outputs of the n columns side by side
+    hip = np.asarray(positions).reshape(2, n, 7)[:, :, 3]
+    ang4 = np.asarray(angles).reshape(n, 7)[:, 3]
+    L5, L6 = chain.params.lengths[4:6]
+    d = ankle - hip
+    dist = np.hypot(d[0], d[1])
+    with np.errstate(invalid="ignore"):
+        beta = np.arccos((L5 ** 2 + dist ** 2 - L6 ** 2) / (2 * L5 * dist))
+    centre = (chain.params.lower + chain.params.upper) / 2
+    out = []
+    for branch in (1.0, -1.0):
+        ang5 = np.arctan2(d[1], d[0]) + branch * beta
+        knee = hip + L5 * np.array([np.cos(ang5), np.sin(ang5)])
+        ang6 = np.arctan2(ankle[1] - knee[1], ankle[0] - knee[0])
+        left = [ang5 - ang4, ang6 - ang5, ang7 - ang6]
+        out.append(np.vstack([right] + [_wrap_near(left[k], centre[3 + k]) for k in range(3)]))
+    return out
+
+
 def upright_summary(params: ChainParameters, joint_map: pd.DataFrame) -> pd.DataFrame:
     """Total mass, weight and the upright standing pose (all anatomical angles zero)."""
     zero = {f"{side}_{joint}": 0.0 for side in ("right", "left") for joint in ("ankle", "knee", "hip")}

@@ -82,3 +82,42 @@ def to_markdown(df: pd.DataFrame) -> str:
         lines.append(f"| {r.quantity} | {r.unit} | {r.paper:g} | {r.ours:.6g} | {difference:+.4f} | "
                      f"{'yes' if r.agrees else '**no**'} | {r.note} |")
     return "\n".join(lines) + "\n"
+
+
+def _height_matching(opt: pd.DataFrame, column: str, value: float) -> float:
+    """The COM height at which our optimized X extreme equals `value` (linear between rows), or NaN."""
+    rows = opt.sort_values("y_m")
+    x, y = rows[column].to_numpy(), rows["y_m"].to_numpy()
+    for k in range(len(x) - 1):
+        if (x[k] - value) * (x[k + 1] - value) <= 0 and x[k] != x[k + 1]:
+            return float(y[k] + (value - x[k]) * (y[k + 1] - y[k]) / (x[k + 1] - x[k]))
+    return float("nan")
+
+
+def workspace_rows(xranges: dict, numbers: pd.DataFrame) -> list[dict]:
+    """The workspace X ranges at the paper's row height, with the height at which ours would match
+    (between the rows optimized around it: workspace.sensitivity_offsets_m)."""
+    ref = numbers.set_index("quantity")["value"]
+    y_row = ref["workspace_row_height"]
+    rows = []
+    for mode, xrange in xranges.items():
+        opt = xrange[(xrange["method"] == "optimized") & (xrange["status"] == "optimal")]
+        at_row = opt[(opt["y_m"] - y_row).abs() < 1e-9].iloc[0]
+        for side, column in (("min", "x_min_m"), ("max", "x_max_m")):
+            paper = ref[f"{mode}_workspace_x_{side}"]
+            decimals = len(f"{paper:g}".split(".")[-1])
+            sensitivity = opt[~opt["grid_row"] | ((opt["y_m"] - y_row).abs() < 1e-9)]
+            match = _height_matching(sensitivity, column, paper)
+            note = f"ours equals the paper's at Y = {match:.3f} m" if match == match else ""
+            rows.append(_row("workspace", f"{mode} contact workspace X {side} at Y = {y_row:g} m", "m", paper,
+                             at_row[column], 0.5 * 10 ** -decimals, note))
+    return rows
+
+
+def gait_rows(checks: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
+    ref = numbers.set_index("quantity")["value"]
+    ours = checks.set_index("quantity")["value"]
+    return [_row("gait", "walking speed", "m/s", ref["walking_speed"], ours["walking_speed"], 0.005,
+                 "generated gait: l_s / (transfer + swing)"),
+            _row("gait", "mean COM height over the step", "m", ref["mean_com_height"], ours["mean_com_height"], 0.005,
+                 "generated gait: stance posture and trunk lean are assumptions (gait_waypoints.csv)")]

@@ -7,12 +7,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .actuator import LLA  # noqa: E402
 
-
-def actuator_limits(lla: LLA, angles, data_angles=None, data_ratios=None) -> plt.Figure:
+def actuator_limits(lla, angles, data_angles=None, data_ratios=None) -> plt.Figure:
     """Figure 3: the torque-velocity hexagon at several output angles, the hexagonal-base volume
-    over the output range, and the gear ratio fit with its data."""
+    over the output range, and the gear ratio fit with its data (`lla`: an actuator.LLA)."""
     fig = plt.figure(figsize=(13, 4.2))
     ax_hex = fig.add_subplot(1, 3, 1)
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(angles)))
@@ -43,5 +41,66 @@ def actuator_limits(lla: LLA, angles, data_angles=None, data_ratios=None) -> plt
         ax_r.plot(data_angles, data_ratios, "o", ms=3, color="k", label="gear ratio table")
     ax_r.set(xlabel=r"$\theta^A$ (rad)", ylabel="effective gear ratio R", title="Gear ratio (Figure 2)")
     ax_r.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def workspaces(ws: dict, com, geometry) -> plt.Figure:
+    """Figure 9: single and double contact COM workspaces, their grids, one step's COM trajectory,
+    and the contact dimensions a + b (leading foot) and c (trailing toe patch)."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1, 1.4]})
+    styles = {"single": ("tab:blue", "single contact"), "double": ("tab:orange", "double contact")}
+    for ax in axes:
+        for mode, (color, label) in styles.items():
+            cloud = ws[f"{mode}_cloud"]
+            cloud = cloud.iloc[:: max(1, len(cloud) // 40000)]
+            ax.plot(cloud["com_x_m"], cloud["com_y_m"], ",", color=color, alpha=0.25, rasterized=True)
+            ax.plot([], [], "s", color=color, alpha=0.4, label=f"{label} workspace (sampled COMs)")
+            grid = ws[f"{mode}_grid"]
+            grid = grid[grid["in_workspace"]]
+            ax.plot(grid["com_x_m"], grid["com_y_m"], ".", ms=1.5, color=color, alpha=0.6)
+            bsb = grid[grid["bsb"]]
+            ax.plot(bsb["com_x_m"], bsb["com_y_m"], "o", ms=3.5, mfc="none", color=color,
+                    label=f"{label} BSB grid points")
+        for phase, color in (("transfer", "tab:red"), ("swing", "k")):
+            part = com[com["phase"] == phase]
+            ax.plot(part["com_x_m"], part["com_y_m"], color=color, lw=2, label=f"COM, {phase}")
+        ax.set(xlabel="COM X (m)", ylabel="COM Y (m)")
+        ax.set_aspect("equal", adjustable="datalim")
+    ax = axes[0]
+    ax.plot([-geometry.heel_a, geometry.toe_b], [0, 0], color="k", lw=4, solid_capstyle="butt")
+    ax.plot([geometry.metatarsal_x, geometry.front_edge_x], [0, 0], color="tab:red", lw=4, solid_capstyle="butt")
+    ax.annotate("a + b", ((geometry.toe_b - geometry.heel_a) / 2, 0), (0.05, 0.12), ha="center",
+                arrowprops={"arrowstyle": "->"})
+    ax.annotate("c", ((geometry.metatarsal_x + geometry.front_edge_x) / 2, 0), (-0.3, 0.12), ha="center",
+                arrowprops={"arrowstyle": "->"})
+    ax.set_title("COM workspaces (paper 000, Figure 9)")
+    zoom = axes[1]
+    zoom.set_xlim(-0.55, 0.55)
+    zoom.set_ylim(0.86, 1.1)
+    zoom.set_aspect("auto")
+    zoom.set_title("near the gait's COM height")
+    zoom.legend(fontsize=7, loc="lower center", ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def joint_trajectories(trajectories, names) -> plt.Figure:
+    """Figure 10-like: anatomical joint angles of each leg over one step, transfer shaded."""
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7), sharex=True)
+    t = trajectories["t_s"]
+    transfer = trajectories.loc[trajectories["phase"] == "transfer", "t_s"]
+    for col, side in enumerate(("right", "left")):
+        for row, joint in enumerate(("hip", "knee", "ankle")):
+            ax = axes[row, col]
+            ax.axvspan(transfer.min(), transfer.max(), color="0.85", label="transfer")
+            ax.plot(t, np.rad2deg(trajectories[f"{side}_{joint}_rad"]), color="k")
+            ax.set_ylabel(f"{joint} (deg)")
+            if row == 0:
+                ax.set_title(f"{side} leg ({'leading' if side == 'right' else 'trailing, then swing'})")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Joint trajectories of one step (anatomical: hip extension, knee flexion, ankle plantar flexion +)")
     fig.tight_layout()
     return fig

@@ -115,6 +115,14 @@ SPECS: dict[str, TableSpec] = {
     "contact_sequence": TableSpec(
         columns=(Column("step", "positive"), Column("phase", "text", choices=("swing", "transfer")))
         + tuple(Column(c, "contact") for c in ("left_foot", "right_foot", "left_crutch", "right_crutch"))),
+    "gait_waypoints": TableSpec(
+        columns=(Column("waypoint", "text", choices=("swing_start", "back_mid", "front_mid", "foothold")),
+                 Column("time_fraction", "fraction"), _angle("stance_ankle_deg"), _angle("stance_knee_deg"),
+                 Column("swing_foot_pitch_deg", "angle_deg", optional=True)),
+        key="waypoint", expected_keys=("swing_start", "back_mid", "front_mid", "foothold")),
+    "measured_gait": TableSpec(
+        columns=(Column("t_s", "nonnegative"), Column("phase", "text", choices=("transfer", "swing")))
+        + tuple(_angle(f"{side}_{joint}_deg") for side in ("right", "left") for joint in ("ankle", "knee", "hip"))),
     # paper 002
     "es_exoskeleton_mass": TableSpec(
         columns=(Column("component", "text"), Column("mass_kg", "positive")), key="component"),

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from .chain import PlanarChain
+from .chain import PlanarChain, left_leg_ik
 
 MODES = ("single", "double")
 FEASIBILITY_TOL = 1e-7  # m or rad: what counts as meeting a constraint (IPOPT relaxes bounds slightly)
@@ -89,41 +89,17 @@ class ContactKinematics:
         return np.maximum(np.maximum(self.lbg[:, None] - g, g - self.ubg[:, None]), 0).max(axis=0)
 
 
-def _wrap_near(angle, centre):
-    """`angle` shifted by multiples of 2 pi into [centre - pi, centre + pi)."""
-    return (angle - centre + np.pi) % (2 * np.pi) - np.pi + centre
-
-
-def close_double_loop(chain: PlanarChain, geometry: ContactGeometry, right: np.ndarray, heel_up: np.ndarray,
-                      lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
-    """Left-leg angles (theta_5, 6, 7) that pin the trailing foot, for each column of the right-leg
-    angles `right` (3 x n) and heel-up pitches `heel_up` (n): two-link inverse kinematics from the
-    left hip to the left ankle. Returns one 6 x n array per knee branch (NaN where unreachable)."""
-    n = right.shape[1]
-    positions, angles = chain.frames(np.vstack([right, np.zeros((3, n))]))
-    # mapped evaluation concatenates the 2 x 7 outputs of the n columns side by side
-    hip = np.asarray(positions).reshape(2, n, 7)[:, :, 3]
-    ang4 = np.asarray(angles).reshape(n, 7)[:, 3]
-    L5, L6, L7 = chain.params.lengths[4:7]
+def close_double_loop(chain: PlanarChain, geometry: ContactGeometry, right: np.ndarray,
+                      heel_up: np.ndarray) -> list[np.ndarray]:
+    """Configurations (one 6 x n array per knee branch, NaN where unreachable) whose trailing foot is
+    pinned at its metatarsal point with heel-up pitch `heel_up` (n), for the right-leg angles
+    `right` (3 x n): the left ankle's position follows from the pin, the left leg from two-link IK."""
     ang7 = -np.pi / 2 - heel_up
     x7 = np.array([np.cos(ang7), np.sin(ang7)])
     y7 = np.array([-np.sin(ang7), np.cos(ang7)])
     metatarsal = np.array([[geometry.metatarsal_x], [0.0]])
-    ankle = metatarsal - geometry.metatarsal_local[1] * y7 - L7 * x7
-    d = ankle - hip
-    dist = np.hypot(d[0], d[1])
-    with np.errstate(invalid="ignore"):
-        beta = np.arccos((L5 ** 2 + dist ** 2 - L6 ** 2) / (2 * L5 * dist))
-    out = []
-    centre = (lower + upper) / 2
-    for branch in (1.0, -1.0):
-        ang5 = np.arctan2(d[1], d[0]) + branch * beta
-        knee = hip + L5 * np.array([np.cos(ang5), np.sin(ang5)])
-        ang6 = np.arctan2(ankle[1] - knee[1], ankle[0] - knee[0])
-        left = np.array([ang5 - ang4, ang6 - ang5, ang7 - ang6])
-        left = np.array([_wrap_near(left[k], centre[3 + k]) for k in range(3)])
-        out.append(np.vstack([right, left]))
-    return out
+    ankle = metatarsal - geometry.metatarsal_local[1] * y7 - chain.params.lengths[6] * x7
+    return left_leg_ik(chain, right, ankle, ang7)
 
 
 def _within_bounds(Q, lower, upper):
@@ -149,7 +125,7 @@ def sample_configurations(chain: PlanarChain, contact: ContactKinematics, n: int
     else:
         drawn = _draw(np.r_[lower[:3], 0.0], np.r_[upper[:3], contact.geometry.max_heel_up], n, at_bound, rng)
         right, heel_up = drawn[:3], drawn[3]
-        candidates = close_double_loop(chain, contact.geometry, right, heel_up, lower, upper)
+        candidates = close_double_loop(chain, contact.geometry, right, heel_up)
     Q = np.hstack([c[:, np.all(np.isfinite(c), axis=0) & _within_bounds(c, lower, upper)] for c in candidates])
     return Q[:, contact.violation(Q) <= 1e-9]
 
@@ -251,12 +227,50 @@ def boundary(coms: np.ndarray, bin_width: float) -> pd.DataFrame:
     return out
 
 
-def grid(xranges: pd.DataFrame, spacing: float, bsb_rows: list[float], all_rows: bool) -> pd.DataFrame:
-    """The rectangular grid of COM sample points inside the optimized ranges, with the BSB subset."""
+class COMReach:
+    """A configuration with its COM at a given point that meets the contact constraints: the
+    closest (in joint space) to a reference, by IPOPT, built once per mode with the point and the
+    reference as parameters. Proves that a grid point lies inside the workspace, and gives the BSB
+    stage a configuration to start from."""
+
+    def __init__(self, chain: PlanarChain, contact: ContactKinematics):
+        q = ca.SX.sym("q", 6)
+        p = ca.SX.sym("p", 8)  # COM target (2), reference configuration (6)
+        nlp = {"x": q, "p": p, "f": ca.sumsqr(q - p[2:]), "g": ca.vertcat(chain.com(q) - p[:2], contact.g(q))}
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
+                   "ipopt.max_iter": 200, "ipopt.bound_relax_factor": 1e-10}
+        self.solver = ca.nlpsol("com_reach", "ipopt", nlp, options)
+        self.lbg = np.concatenate([[0.0, 0.0], contact.lbg])
+        self.ubg = np.concatenate([[0.0, 0.0], contact.ubg])
+        self.lower, self.upper = chain.params.lower, chain.params.upper
+        self.com, self.contact = chain.com, contact
+
+    def solve(self, point, starts: np.ndarray) -> np.ndarray | None:
+        """A feasible configuration from the first start that leads to one, or None."""
+        for q0 in starts.T:
+            sol = self.solver(x0=q0, p=np.r_[point, q0], lbx=self.lower, ubx=self.upper, lbg=self.lbg, ubg=self.ubg)
+            q = np.asarray(sol["x"]).ravel()
+            if (np.abs(np.asarray(self.com(q)).ravel() - point).max() <= FEASIBILITY_TOL
+                    and self.contact.violation(q[:, None])[0] <= FEASIBILITY_TOL):
+                return q
+        return None
+
+
+def grid(chain: PlanarChain, contact: ContactKinematics, xranges: pd.DataFrame, cloud: np.ndarray,
+         coms: np.ndarray, spacing: float, bsb_rows: list[float], all_rows: bool, n_starts: int) -> pd.DataFrame:
+    """The rectangular grid of COM sample points inside the workspace, each with a configuration
+    that reaches it (the nearest cloud samples as starts). A candidate inside its row's X range
+    that no start reaches is kept with in_workspace False: a row's reachable X need not be one
+    interval (single contact has a hole below Y = 0.75 m)."""
+    reach = COMReach(chain, contact)
     opt = xranges[(xranges["method"] == "optimized") & (xranges["status"] == "optimal") & xranges["grid_row"]]
     rows = []
     for r in opt.itertuples():
         for x in grid_rows(r.x_min_m, r.x_max_m, spacing):
-            selected = all_rows or any(abs(r.y_m - y) < 1e-9 for y in bsb_rows)
-            rows.append({"com_x_m": x, "com_y_m": r.y_m, "bsb": selected})
-    return pd.DataFrame(rows, columns=["com_x_m", "com_y_m", "bsb"])
+            point = np.array([x, r.y_m])
+            nearest = np.argsort(np.hypot(coms[0] - x, coms[1] - r.y_m))[:n_starts]
+            q = reach.solve(point, cloud[:, nearest])
+            rows.append({"com_x_m": x, "com_y_m": r.y_m, "in_workspace": q is not None,
+                         "bsb": all_rows or any(abs(r.y_m - y) < 1e-9 for y in bsb_rows),
+                         **{f"theta_{k + 2}_rad": (np.nan if q is None else q[k]) for k in range(6)}})
+    return pd.DataFrame(rows)

@@ -119,6 +119,18 @@ properties:
         description: 'Reference: paper 002 Table 4 Froude analysis'
         unit: path
         default: config/tables/reference/energy_shaping_table4.csv
+      gait_waypoints:
+        type: string
+        description: 'Swing waypoints of the generated gait: timing, stance leg posture, swing foot pitch (assumptions,
+          not in the paper).'
+        unit: path
+        default: config/tables/mina_v2/gait_waypoints.csv
+      measured_gait:
+        type: string
+        description: Measured joint trajectories (anatomical angles in deg over time, per phase), used when gait.source
+          is 'measured'.
+        unit: path
+        default: config/tables/mina_v2/example_measured_gait.csv
   physics:
     type: object
     description: Physical constants.
@@ -277,3 +289,45 @@ properties:
         - -0.005
         - 0.005
         - 0.01
+        - 0.015
+        - 0.02
+        - 0.025
+        - 0.03
+  gait:
+    type: object
+    description: The walking gait of one step (stage gait).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      source:
+        type: string
+        enum:
+        - generated
+        - measured
+        description: '''generated'': the reference gait built as paper 000 describes; ''measured'': joint trajectories
+          read from tables.measured_gait.'
+        unit: '-'
+        default: generated
+      toe_off_plantarflexion_deg:
+        type: number
+        minimum: -30
+        maximum: 40
+        description: Trailing ankle plantar flexion at the end of transfer (toe-off; not given in the paper).
+        unit: deg
+        default: 20
+      trunk_lean_deg:
+        type: number
+        minimum: -30
+        maximum: 60
+        description: Forward lean of the upper body from vertical during the step (not given in the paper; the 0
+          deg hip extension limit needs some lean).
+        unit: deg
+        default: 10
+      samples_per_second:
+        type: number
+        minimum: 10
+        maximum: 10000
+        description: Time samples per second of the generated trajectories.
+        unit: 1/s
+        default: 100

@@ -1,0 +1,38 @@
+"""Stage gait: one step's joint and COM trajectories (generated or measured), checks, Figures 9-10."""
+import pandas as pd
+
+from exobalance import chain, figures, gait, model, provenance, stage, workspace
+
+
+def main(smk):
+    tables = stage.load_inputs(smk)
+    p = smk.params
+    params, _, _ = model.build_parameters(tables, p.fixed_joint_1_deg, p.gravity_mps2)
+    planar = chain.PlanarChain(params)
+    foot = tables["foot_and_gait"].iloc[0]
+    geometry = workspace.ContactGeometry.from_table(foot, p.max_heel_up_deg)
+    joints = gait.JointMap(tables["dh_joint_map"])
+    if p.source == "measured":
+        trajectories = gait.from_measured(tables["measured_gait"], joints)
+    else:
+        spec = gait.GaitSpec.from_tables(foot, tables["gait_waypoints"], p.toe_off_plantarflexion_deg,
+                                         p.trunk_lean_deg, p.samples_per_second)
+        trajectories = gait.generate(planar, joints, spec, geometry)
+    com = gait.com_trajectory(planar, trajectories, geometry)
+    contacts = {mode: workspace.ContactKinematics(planar, geometry, mode) for mode in workspace.MODES}
+    ws = {f"{mode}_{kind}": pd.read_parquet(smk.input[f"{mode}_{kind}"])
+          for mode in workspace.MODES for kind in ("cloud", "xrange", "grid")}
+    duration = float(foot["swing_duration_s"] + foot["transfer_duration_s"])
+    checks = gait.checks(planar, trajectories, com, contacts, geometry, duration)
+    prov = provenance.job_provenance(smk, "gait")
+    provenance.write_table(trajectories, smk.output.joints, prov)
+    provenance.write_table(com, smk.output.com, prov)
+    provenance.write_table(checks, smk.output.checks, prov)
+    provenance.save_figure(figures.workspaces(ws, com, geometry), [smk.output.fig09_pdf, smk.output.fig09_png])
+    provenance.save_figure(figures.joint_trajectories(trajectories, joints.names),
+                           [smk.output.fig10_pdf, smk.output.fig10_png])
+    provenance.write_manifest(smk.output.manifest, smk.output)
+
+
+if __name__ == "__main__":
+    stage.run(main, snakemake)  # noqa: F821 (injected by Snakemake)

@@ -1,0 +1,136 @@
+"""The reference gait: contact kinematics of each phase (checked with Pinocchio), waypoints,
+periodicity, rates, and the measured-trajectory switch."""
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+import pytest
+from scipy.interpolate import CubicSpline
+
+from exobalance import gait, tables
+from exobalance import pinocchio_model as pm
+from exobalance import workspace as ws
+
+from conftest import CONFIG, REPO
+
+PAPER_SPEED_MPS = 0.29
+PAPER_MEAN_COM_HEIGHT_M = 1.00
+
+
+@pytest.fixture(scope="module")
+def setup(paper_tables, planar_chain, foot):
+    geometry = ws.ContactGeometry.from_table(foot, CONFIG["workspace"]["max_heel_up_deg"])
+    joints = gait.JointMap(paper_tables["dh_joint_map"])
+    g = CONFIG["gait"]
+    spec = gait.GaitSpec.from_tables(foot, paper_tables["gait_waypoints"], g["toe_off_plantarflexion_deg"],
+                                     g["trunk_lean_deg"], 200)
+    trajectories = gait.generate(planar_chain, joints, spec, geometry)
+    com = gait.com_trajectory(planar_chain, trajectories, geometry)
+    return geometry, joints, spec, trajectories, com
+
+
+def _frames(pin_model, q):
+    data = pin_model.createData()
+    pin.framesForwardKinematics(pin_model, data, pm.full_configuration(q))
+    return {f.name: data.oMf[i].translation[:2] for i, f in enumerate(pin_model.frames)}
+
+
+def test_speed_and_mean_com_height(setup, foot):
+    geometry, _, spec, trajectories, com = setup
+    duration = spec.swing_duration + spec.transfer_duration
+    assert geometry.step_length / duration == pytest.approx(PAPER_SPEED_MPS, abs=0.005)
+    assert trajectories.t_s.iloc[-1] == pytest.approx(duration)
+    mean_height = np.trapezoid(com.com_y_m, com.t_s) / duration
+    assert mean_height == pytest.approx(PAPER_MEAN_COM_HEIGHT_M, abs=0.02)  # ours: 0.991 m (README)
+    assert com.com_x_m.iloc[-1] - com.com_x_m.iloc[0] == pytest.approx(geometry.step_length, abs=0.01)
+
+
+def test_transfer_keeps_the_trailing_foot_pinned(setup, pin_model, params):
+    geometry, _, _, trajectories, _ = setup
+    q, _ = gait.dh_columns(trajectories[trajectories.phase == "transfer"])
+    assert np.all(q >= params.lower[:, None] - 1e-9) and np.all(q <= params.upper[:, None] + 1e-9)
+    for qk in q.T[::5]:
+        f = _frames(pin_model, qk)
+        metatarsal = f["left_sole"] + (geometry.toe_b - geometry.patch_c) / geometry.toe_b * (f["left_toe"] - f["left_sole"])
+        np.testing.assert_allclose(metatarsal, [geometry.metatarsal_x, 0.0], atol=1e-9)
+        assert f["left_heel"][1] >= -1e-9  # heel up, never into the ground
+
+
+def test_swing_passes_its_waypoints_and_lands_flat(setup, pin_model, params):
+    geometry, _, spec, trajectories, com = setup
+    swing = trajectories[trajectories.phase == "swing"]
+    q, _ = gait.dh_columns(swing)
+    assert np.all(q >= params.lower[:, None] - 1e-9) and np.all(q <= params.upper[:, None] + 1e-9)
+    targets = {"back_mid": (-spec.back_fraction * geometry.step_length, spec.swing_height),
+               "front_mid": (spec.front_fraction * geometry.step_length, spec.swing_height),
+               "foothold": (geometry.step_length, 0.0)}
+    for r in spec.waypoints.itertuples():
+        if r.waypoint in targets:
+            k = np.argmin(np.abs(swing.t_s.to_numpy() - spec.transfer_duration - r.time_fraction * spec.swing_duration))
+            np.testing.assert_allclose(_frames(pin_model, q[:, k])["left_sole"], targets[r.waypoint], atol=1e-9)
+    end = _frames(pin_model, q[:, -1])
+    assert end["left_heel"][1] == pytest.approx(0, abs=1e-9) and end["left_toe"][1] == pytest.approx(0, abs=1e-9)
+    inner = com[com.phase == "swing"].iloc[5:-5]
+    assert (inner.left_sole_y_m > 0).all()  # the swing foot is off the ground, as the contact sequence says
+
+
+def test_contact_sequence_matches_the_phases(paper_tables):
+    seq = paper_tables["contact_sequence"]
+    feet_on = (seq[["left_foot", "right_foot"]] != "off").sum(axis=1)
+    assert (feet_on[seq.phase == "transfer"] == 2).all() and (feet_on[seq.phase == "swing"] == 1).all()
+
+
+def test_step_is_periodic(setup):
+    """The transfer starts in the mirror image of the pose the swing ends in (legs swapped)."""
+    _, joints, _, trajectories, _ = setup
+    q, _ = gait.dh_columns(trajectories)
+    np.testing.assert_allclose(q[:, 0], joints.mirror(q[:, -1:])[:, 0], atol=0.02)  # the 1 mm pelvis link
+
+
+def test_rates_are_the_derivatives_of_the_angles(setup, planar_chain):
+    _, _, _, trajectories, com = setup
+    for phase in gait.PHASES:
+        part = trajectories[trajectories.phase == phase]
+        t = part.t_s.to_numpy()
+        q, qd = gait.dh_columns(part)
+        np.testing.assert_allclose(CubicSpline(t, q, axis=1)(t, 1)[:, 2:-2], qd[:, 2:-2], atol=1e-4)
+        assert np.abs(qd[:, [0, -1]]).max() < 1e-6  # minimum jerk: at rest at both ends of a phase
+        c = com[com.phase == phase]
+        np.testing.assert_allclose(CubicSpline(t, c.com_x_m)(t, 1)[2:-2], c.com_vx_mps.iloc[2:-2], atol=1e-4)
+
+
+def test_min_jerk_between_two_points_is_the_quintic():
+    """x(t) = x0 + (x1 - x0)(10 s^3 - 15 s^4 + 6 s^5), s = t / T (Flash and Hogan)."""
+    spline = gait.min_jerk([0.0, 2.0], np.array([[1.0], [3.0]]))
+    s = np.linspace(0, 1, 11)
+    np.testing.assert_allclose(spline(2 * s)[:, 0], 1 + 2 * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5), atol=1e-12)
+
+
+def test_measured_trajectories_feed_the_same_tables(setup):
+    """The example measured-gait file (the generated gait at 20 Hz) is read back to its angles."""
+    _, joints, _, trajectories, _ = setup
+    measured = tables.load_table(REPO / CONFIG["tables"]["measured_gait"], "measured_gait")
+    read = gait.from_measured(measured, joints)
+    assert list(read.columns) == list(trajectories.columns)
+    for phase in gait.PHASES:
+        ours, theirs = trajectories[trajectories.phase == phase], read[read.phase == phase]
+        for col in [c for c in ours.columns if c.endswith("_rad")]:
+            np.testing.assert_allclose(np.interp(theirs.t_s, ours.t_s, ours[col]), theirs[col], atol=1e-5)
+        rate = np.interp(theirs.t_s, ours.t_s, ours.theta_5_radps)
+        assert np.abs(rate - theirs.theta_5_radps).max() < 0.3  # a cubic spline of 20 Hz samples
+
+
+def test_unreachable_waypoint_is_a_clear_error(paper_tables, planar_chain, foot, setup):
+    geometry, joints, _, _, _ = setup
+    waypoints = paper_tables["gait_waypoints"].copy()
+    waypoints.loc[waypoints.waypoint == "foothold", "stance_ankle_deg"] = 10.0  # leaning back: 0.4 m out of reach
+    spec = gait.GaitSpec.from_tables(foot, waypoints, 20, 10, 50)
+    with pytest.raises(ValueError, match="unreachable within the joint limits"):
+        gait.generate(planar_chain, joints, spec, geometry)
+
+
+def test_measured_table_with_too_few_samples_is_rejected(setup):
+    _, joints, _, _, _ = setup
+    measured = tables.load_table(REPO / CONFIG["tables"]["measured_gait"], "measured_gait")
+    with pytest.raises(ValueError, match="phase 'swing' needs at least 4 samples"):
+        gait.from_measured(pd.concat([measured[measured.phase == "transfer"], measured[measured.phase == "swing"][:2]]),
+                           joints)
