@@ -28,31 +28,32 @@ def test_inverse_dynamics_and_ground_wrench_match_pinocchio_rnea(planar_chain, p
     data = pin_model.createData()
     for q, qd, qdd in zip(*states):
         tau_ref = pin.rnea(pin_model, data, pm.full_configuration(q), pm.full_velocity(qd), pm.full_velocity(qdd))
-        tau, wrench = planar_chain.inverse_dynamics(q, qd, qdd, np.zeros(2), np.zeros(2))
+        tau, wrench = planar_chain.inverse_dynamics(q, qd, qdd, np.zeros(2), np.zeros(2), 0.0)
         _close(tau, tau_ref[3:], "joint torques")
         _close(wrench, tau_ref[:3], "ground wrench (planar root joint torque)")
 
 
-def test_external_force_on_trailing_foot_matches_pinocchio(planar_chain, pin_model, states, points):
-    """An external force at the left toe (as in double contact) enters torques and ground wrench."""
+def test_external_wrench_on_trailing_foot_matches_pinocchio(planar_chain, pin_model, states, points):
+    """An external force at the left toe and a moment on the left foot (as in double contact)
+    enter the torques and the ground wrench."""
     data = pin_model.createData()
     toe_frame = pin_model.getFrameId("left_toe")
     local_toe = points["left_toe"][1]
     rng = np.random.default_rng(7)
     for q, qd, qdd in list(zip(*states))[:60]:
-        force = rng.normal(0, 300, 2)
+        force, moment = rng.normal(0, 300, 2), rng.normal(0, 50)
         qf = pm.full_configuration(q)
         pin.framesForwardKinematics(pin_model, data, qf)
         placement = data.oMf[toe_frame]
         # the world-frame force at the toe, expressed in the parent joint's frame for RNEA
         joint = pin_model.frames[toe_frame].parentJoint
-        f_world = pin.Force(np.array([force[0], force[1], 0.0]), np.zeros(3))
+        f_world = pin.Force(np.array([force[0], force[1], 0.0]), np.array([0.0, 0.0, moment]))
         at_toe = pin.SE3(np.eye(3), placement.translation)
         f_joint = data.oMi[joint].actInv(at_toe.act(f_world))
         fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
         fext[joint] = f_joint
         tau_ref = pin.rnea(pin_model, data, qf, pm.full_velocity(qd), pm.full_velocity(qdd), fext)
-        tau, wrench = planar_chain.inverse_dynamics(q, qd, qdd, force, local_toe)
+        tau, wrench = planar_chain.inverse_dynamics(q, qd, qdd, force, local_toe, moment)
         _close(tau, tau_ref[3:], "joint torques with external force")
         _close(wrench, tau_ref[:3], "ground wrench with external force")
 
@@ -128,7 +129,7 @@ def test_power_balance(planar_chain, params, states):
         dt = 1e-4
         dE = (energy(q + dt * qd + 0.5 * dt ** 2 * qdd, qd + dt * qdd)
               - energy(q - dt * qd + 0.5 * dt ** 2 * qdd, qd - dt * qdd)) / (2 * dt)
-        tau, _ = planar_chain.inverse_dynamics(q, qd, qdd, np.zeros(2), np.zeros(2))
+        tau, _ = planar_chain.inverse_dynamics(q, qd, qdd, np.zeros(2), np.zeros(2), 0.0)
         assert float(np.dot(np.asarray(tau).ravel(), qd)) == pytest.approx(dE, rel=1e-4, abs=1e-3)
 
 

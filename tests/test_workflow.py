@@ -213,6 +213,22 @@ def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
     assert "localrule" not in message
 
 
+def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
+    """gait.source: measured reads the example trajectories and writes the same tables."""
+    override = config_file(tmp_path, "gait:\n  source: measured\n")
+    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "all"}
+    workdir = copy_repo(tmp_path / "repo")
+    shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
+    snakemake(workdir, "results/gait/checks.parquet", "--touch")  # the copied workspace counts as up to date
+    snakemake(workdir, "results/gait/checks.parquet", "--force", configs=[override])
+    com = pd.read_parquet(workdir / "results/gait/com_trajectory.parquet")
+    generated = pd.read_parquet(smoke_run / "results/gait/com_trajectory.parquet")
+    assert len(com) == 30 and set(com.phase) == {"transfer", "swing"}  # the 20 Hz example
+    assert com.com_y_m.mean() == pytest.approx(generated.com_y_m.mean(), abs=0.005)
+    meta = provenance.read_provenance(workdir / "results/gait/checks.parquet")
+    assert meta["params"]["source"] == "measured"
+
+
 def test_measured_gear_ratio_data_changes_downstream_results(tmp_path):
     """A user's own gear ratio CSV (here: a synthetic flatter curve) replaces the shipped table."""
     workdir = copy_repo(tmp_path / "repo")

@@ -29,10 +29,11 @@ class PlanarChain:
     frames(q) -> (2x7 positions p_1..p_7, 1x7 absolute angles ang_1..ang_7)
     masses(q) -> 2x7 positions of the point masses
     com(q) -> 2x1 whole-body COM;  com_velocity(q, qd) -> 2x1
-    inverse_dynamics(q, qd, qdd, f_ext, p_ext) -> (6x1 joint torques tau_2..7, 3x1 ground wrench)
+    inverse_dynamics(q, qd, qdd, f_ext, p_ext, m_ext) -> (6x1 joint torques tau_2..7, 3x1 ground wrench)
       f_ext is an external force (2x1) on link 7 applied at the link-7-frame point p_ext (2x1,
-      local coordinates), e.g. the trailing foot's ground reaction in double contact; the ground
-      wrench (Fx, Fy, Mz about the origin) is what the ground applies to the leading foot.
+      local coordinates) and m_ext an external moment on link 7, e.g. the trailing foot's ground
+      reaction in double contact; the ground wrench (Fx, Fy, Mz about the origin) is what the
+      ground applies to the leading foot.
     """
 
     def __init__(self, params: ChainParameters):
@@ -42,6 +43,7 @@ class PlanarChain:
         qdd = ca.SX.sym("qdd", N_Q)
         f_ext = ca.SX.sym("f_ext", 2)
         p_ext = ca.SX.sym("p_ext", 2)
+        m_ext = ca.SX.sym("m_ext")
         positions, angles, masses = self._kinematics(q)
         m = params.masses
         com = sum(m[i] * masses[i] for i in range(7)) / params.total_mass
@@ -53,10 +55,10 @@ class PlanarChain:
                                         ["q", "qd"], ["vcom"])
         self.point = ca.Function("point", [q, p_ext], [positions[6] + _rot(angles[6]) @ p_ext],
                                  ["q", "p_local"], ["p"])
-        tau, wrench = self._inverse_dynamics(q, qd, qdd, masses, positions[6], angles[6], f_ext, p_ext)
-        self.inverse_dynamics = ca.Function("inverse_dynamics", [q, qd, qdd, f_ext, p_ext],
+        tau, wrench = self._inverse_dynamics(q, qd, qdd, masses, positions[6], angles[6], f_ext, p_ext, m_ext)
+        self.inverse_dynamics = ca.Function("inverse_dynamics", [q, qd, qdd, f_ext, p_ext, m_ext],
                                             [tau, wrench],
-                                            ["q", "qd", "qdd", "f_ext", "p_ext"], ["tau", "wrench"])
+                                            ["q", "qd", "qdd", "f_ext", "p_ext", "m_ext"], ["tau", "wrench"])
 
     def _kinematics(self, q):
         p = self.params
@@ -71,8 +73,8 @@ class PlanarChain:
             masses.append(pos + _rot(ang) @ ca.DM(p.coms[i]))
         return positions, angles, masses
 
-    def _inverse_dynamics(self, q, qd, qdd, masses, p7, ang7, f_ext, p_ext):
-        """tau = sum_i J_i^T m_i (a_i + g e_y) - J_ext^T f_ext (Newton-Euler on point masses)."""
+    def _inverse_dynamics(self, q, qd, qdd, masses, p7, ang7, f_ext, p_ext, m_ext):
+        """tau = sum_i J_i^T m_i (a_i + g e_y) - J_ext^T f_ext - J_ang7^T m_ext (point masses)."""
         g = ca.DM([0.0, self.params.gravity])
         tau = ca.SX.zeros(N_Q)
         force = ca.SX.zeros(2)
@@ -85,15 +87,15 @@ class PlanarChain:
             force += f
             moment += c[0] * f[1] - c[1] * f[0]
         p_contact = p7 + _rot(ang7) @ p_ext
-        tau -= ca.jacobian(p_contact, q).T @ f_ext
+        tau -= ca.jacobian(p_contact, q).T @ f_ext + ca.jacobian(ang7, q).T * m_ext
         force -= f_ext
-        moment -= p_contact[0] * f_ext[1] - p_contact[1] * f_ext[0]
+        moment -= p_contact[0] * f_ext[1] - p_contact[1] * f_ext[0] + m_ext
         return tau, ca.vertcat(force, moment)
 
     def static_wrench(self, q) -> np.ndarray:
         """Ground wrench (Fx, Fy, Mz) at rest in single contact, numerically."""
         zero = np.zeros(N_Q)
-        _, wrench = self.inverse_dynamics(q, zero, zero, np.zeros(2), np.zeros(2))
+        _, wrench = self.inverse_dynamics(q, zero, zero, np.zeros(2), np.zeros(2), 0.0)
         return np.asarray(wrench).ravel()
 
 

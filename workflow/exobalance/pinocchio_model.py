@@ -22,14 +22,18 @@ def _rz(angle: float) -> np.ndarray:
     return pin.utils.rotate("z", angle)
 
 
-def foot_points(a: float, b: float, foot_height: float) -> dict[str, tuple[int, np.ndarray]]:
+def foot_points(a: float, b: float, foot_height: float, c: float | None = None) -> dict[str, tuple[int, np.ndarray]]:
     """Named sole points as (link, position in that link's distal DH frame).
 
     Right foot: frame 1 is at the ankle with x_1 up and y_1 backwards, the sole point is
-    foot_height below it. Left foot: frame 7 is at the sole point, the toe lies along +y_7."""
-    return {"right_sole": (1, np.array([-foot_height, 0.0])), "right_toe": (1, np.array([-foot_height, -b])),
-            "right_heel": (1, np.array([-foot_height, a])), "left_sole": (7, np.array([0.0, 0.0])),
-            "left_toe": (7, np.array([0.0, b])), "left_heel": (7, np.array([0.0, -a]))}
+    foot_height below it. Left foot: frame 7 is at the sole point, the toe lies along +y_7; with
+    the toe patch length c, also the metatarsal point (b - c) in front of the sole point."""
+    points = {"right_sole": (1, np.array([-foot_height, 0.0])), "right_toe": (1, np.array([-foot_height, -b])),
+              "right_heel": (1, np.array([-foot_height, a])), "left_sole": (7, np.array([0.0, 0.0])),
+              "left_toe": (7, np.array([0.0, b])), "left_heel": (7, np.array([0.0, -a]))}
+    if c is not None:
+        points["left_metatarsal"] = (7, np.array([0.0, b - c]))
+    return points
 
 
 def build_model(params: ChainParameters, points: dict | None = None) -> pin.Model:

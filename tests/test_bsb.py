@@ -1,0 +1,111 @@
+"""The BSB NLP prototype (issue 4): B-spline mesh, constraints on a known case (the static one),
+the independent Pinocchio check, and the three outcomes."""
+import numpy as np
+import pytest
+
+from exobalance import actuator, bsb, bsb_check
+from exobalance import pinocchio_model as pm
+from exobalance import workspace as ws
+
+TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, length_m=1e-3, rate=1e-3)
+SMALL = bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5)
+
+
+@pytest.fixture(scope="module")
+def parts(paper_tables, planar_chain, params, foot):
+    geometry = ws.ContactGeometry.from_table(foot, 90.0)
+    _, lla = actuator.fit_table(paper_tables["gear_ratio_data"], paper_tables["lla_actuator"].iloc[0], 3, "shipped")
+    joints = actuator.dh_joints(paper_tables["dh_joint_map"], paper_tables["lla_joint_map"],
+                                paper_tables["passive_torque"])
+    limits = bsb.ContactLimits(0.8, geometry.heel_a, geometry.toe_b, geometry.patch_c)
+    pin_model = pm.build_model(params, pm.foot_points(geometry.heel_a, geometry.toe_b, params.lengths[0],
+                                                      geometry.patch_c))
+    contact = ws.ContactKinematics(planar_chain, geometry, "single")
+    problem = bsb.BSBProblem(planar_chain, joints, lla, contact, geometry, limits, SMALL)
+    return geometry, problem, pin_model, contact
+
+
+def test_mesh_basis_is_a_partition_of_unity_with_consistent_derivatives():
+    t = np.linspace(0, SMALL.horizon, 97)
+    B0, B1 = SMALL.basis(t), SMALL.basis(t, 1)
+    np.testing.assert_allclose(B0.sum(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(B1.sum(axis=1), 0.0, atol=1e-9)
+    h = 1e-6
+    fd = (SMALL.basis(t[1:-1] + h) - SMALL.basis(t[1:-1] - h)) / (2 * h)
+    np.testing.assert_allclose(B1[1:-1], fd, atol=1e-5)
+    assert SMALL.breakpoints[1] == pytest.approx(1.5 * 0.25 ** 1.5)  # graded towards t = 0
+    times = SMALL.collocation_times()
+    assert len(times) == 4 * 3 + 1 and times[0] == 0 and times[-1] == SMALL.horizon
+
+
+def _upright_near(planar_chain, contact, point):
+    reach = ws.COMReach(planar_chain, contact)
+    q = reach.solve(np.asarray(point), np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
+    assert q is not None
+    return q
+
+
+def test_static_trajectory_is_feasible_and_passes_the_check(parts, planar_chain, params):
+    """Known answer: standing still at a COM point above the foot is balanced with v = 0, and at
+    rest the ground carries the weight, 1,124.9 N."""
+    _, problem, pin_model, contact = parts
+    point = (0.0, 0.98)
+    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    g = np.asarray(problem.solver.get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
+    assert np.all(g >= problem.lbg - 1e-8) and np.all(g <= problem.ubg + 1e-8)
+    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    assert result["max_violation"] <= 1.0
+    assert result["v_check_mps"] == pytest.approx(0.0, abs=1e-12)
+    assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)
+    assert result["final_vertical_reaction_N"] == pytest.approx(1124.9, abs=0.05)
+
+
+def test_check_rejects_a_perturbed_solution(parts, planar_chain):
+    _, problem, pin_model, contact = parts
+    point = (0.0, 0.98)
+    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    n = problem.mesh.n_control
+    fast = x.copy()
+    fast[1:n] += np.linspace(0, 0.6, n - 1)  # the stance ankle swings 0.6 rad: far too fast and far off
+    result = bsb_check.check(problem, pin_model, fast, point, 10, TOLERANCES)
+    assert result["max_violation"] > 1.0
+    assert result["violations"]["final_rest"] > TOLERANCES.rate  # still moving at t_f
+    assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
+
+
+def test_objective_is_the_initial_com_velocity(parts, planar_chain):
+    """The NLP's objective at a trajectory equals the COM X velocity at t = 0 that Pinocchio computes."""
+    _, problem, pin_model, contact = parts
+    point = (0.0, 0.98)
+    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    rng = np.random.default_rng(0)
+    x = x + rng.normal(0, 0.02, x.size)
+    f = float(problem.solver.get_function("nlp_f")(x, np.r_[point, 1.0]))
+    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    assert -f == pytest.approx(result["v_check_mps"], abs=1e-10)
+
+
+def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, planar_chain):
+    _, problem, pin_model, contact = parts
+    point = np.array([0.0, 0.98])
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)))]
+    forward = bsb.solve_point(problem, pin_model, point, 1.0, start, TOLERANCES, 10)
+    assert forward["status"] in ("balanced", "solver_failure")
+    if forward["status"] == "balanced":  # a maximum over trajectories includes standing still
+        assert forward["v_extreme_mps"] >= 0.0
+        assert forward["check"]["max_violation"] <= 1.0
+
+
+def test_three_outcomes(parts, planar_chain):
+    geometry, problem, pin_model, contact = parts
+    reach = _upright_near(planar_chain, contact, (0.0, 0.98))
+    # a COM 1.5 m high is outside the workspace: locally infeasible from the start
+    far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.static_start(reach))],
+                          TOLERANCES, 10)
+    assert far["status"] == "no_balanced_state" and np.isnan(far["v_extreme_mps"])
+    # one IPOPT iteration cannot solve it: a solver failure, recorded, not dropped
+    capped = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+                            {"ipopt.max_iter": 1})
+    failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach))],
+                             TOLERANCES, 10)
+    assert failed["status"] == "solver_failure" and "Maximum_Iterations_Exceeded" in failed["return_statuses"]

@@ -1,0 +1,261 @@
+"""Balance stability boundaries: one NLP per COM position and direction (paper 000, constraints I-IV).
+
+For a sampled initial COM position r* and a direction d (+1 forward, -1 backward), find joint
+trajectories q(t) on [0, t_f] (and in double contact the trailing foot's contact wrench) that
+maximize d * COM X velocity at t = 0 subject to
+  I   the combined torque-velocity limits (eqs. 9, 12, 13, passive human torque included) and the
+      DH joint limits;
+  II  contact kinematics (single: leading foot fixed, every body point above the ground; double:
+      also the trailing foot pinned at its metatarsal point, heel-up pitch in range);
+  III unilateral normal force, friction cone and centre of pressure within the contact (a + b at
+      the leading foot, c at the trailing toe patch);
+  IV  COM(q(0)) = r*, contacts kept for the whole horizon, static equilibrium at t_f
+      (zero joint velocities and accelerations).
+Joint trajectories (and the trailing wrench) are clamped B-splines: their convex-hull property
+keeps q(t) within the joint limits between the collocation points too, and the constraints are
+imposed on a collocation grid denser than the knots (REFERENCE.md: node-only transcriptions
+chatter). Torques and the leading foot's wrench come from the chain's inverse dynamics.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import BSpline
+
+from .actuator import LLA, DHJoint
+from .chain import PlanarChain
+from .workspace import ContactGeometry, ContactKinematics
+
+DIRECTIONS = {"forward": 1.0, "backward": -1.0}
+
+
+@dataclass(frozen=True)
+class Mesh:
+    horizon: float  # s, t_f
+    intervals: int  # B-spline knot intervals
+    points_per_interval: int  # collocation points per interval (constraints)
+    grading: float = 1.0  # knot i at t_f (i / intervals)^grading: > 1 refines near t = 0, where the action is
+    degree: int = 3
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.horizon * np.linspace(0.0, 1.0, self.intervals + 1) ** self.grading
+
+    @property
+    def knots(self) -> np.ndarray:
+        return np.r_[[0.0] * self.degree, self.breakpoints, [self.horizon] * self.degree]
+
+    @property
+    def n_control(self) -> int:
+        return self.intervals + self.degree
+
+    def collocation_times(self, points_per_interval: int | None = None) -> np.ndarray:
+        """`points_per_interval` equally spaced times in every knot interval, both ends included."""
+        k = points_per_interval or self.points_per_interval
+        b = self.breakpoints
+        inner = (b[:-1, None] + (b[1:] - b[:-1])[:, None] * np.arange(k)[None, :] / k).ravel()
+        return np.r_[inner, self.horizon]
+
+    def basis(self, times, derivative: int = 0) -> np.ndarray:
+        """Values (len(times) x n_control) of the B-spline basis functions or their derivative."""
+        out = np.empty((len(times), self.n_control))
+        for j in range(self.n_control):
+            coeffs = np.zeros(self.n_control)
+            coeffs[j] = 1.0
+            spline = BSpline(self.knots, coeffs, self.degree, extrapolate=False)
+            out[:, j] = spline.derivative(derivative)(times) if derivative else spline(times)
+        return np.nan_to_num(out)
+
+    def spline(self, control: np.ndarray) -> BSpline:
+        """The trajectory with control points `control` (n_control x k)."""
+        return BSpline(self.knots, control, self.degree)
+
+    def label(self) -> str:
+        return (f"t_f={self.horizon:g}s, {self.intervals} intervals (grading {self.grading:g}) x "
+                f"{self.points_per_interval} points, degree {self.degree}")
+
+
+@dataclass(frozen=True)
+class ContactLimits:
+    friction: float  # Coulomb coefficient at both feet
+    heel_a: float  # m, leading foot sole behind the ankle projection
+    toe_b: float  # m, ... in front of it
+    patch_c: float  # m, trailing toe patch length, in front of the metatarsal point
+
+
+class BSBProblem:
+    """The NLP of one contact mode and mesh, built once; grid point and direction are parameters."""
+
+    def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
+                 geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None):
+        self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
+        self.geometry, self.limits, self.mesh = geometry, limits, mesh
+        self.double = contact.mode == "double"
+        self.weight = chain.params.weight
+        n, times = mesh.n_control, mesh.collocation_times()
+        self.n_wrench = 3 if self.double else 0
+        self.n_x = n * (6 + self.n_wrench)
+        x = ca.MX.sym("x", self.n_x)
+        p = ca.MX.sym("p", 3)  # COM X, COM Y at t = 0; direction
+        control = ca.reshape(x[: 6 * n], n, 6)
+        B = [ca.DM(mesh.basis(times, k)) for k in range(3)]
+        Q, Qd, Qdd = ((b @ control).T for b in B)  # 6 x M
+        W = (B[0] @ ca.reshape(x[6 * n:], n, 3)).T if self.double else ca.DM.zeros(3, len(times))
+        point, self.lbg_point, self.ubg_point = self._point_constraints()
+        g_points = point.map(len(times))(Q, Qd, Qdd, W)
+        q0, qd0 = Q[:, 0], Qd[:, 0]
+        end = ca.vertcat(Qd[:, -1], Qdd[:, -1])
+        g = ca.vertcat(chain.com(q0) - p[:2], end, ca.vec(g_points))
+        self.lbg = np.r_[np.zeros(2 + 12), np.tile(self.lbg_point, len(times))]
+        self.ubg = np.r_[np.zeros(2 + 12), np.tile(self.ubg_point, len(times))]
+        objective = -p[2] * chain.com_velocity(q0, qd0)[0]
+        options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
+                   "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "expand": True, **(ipopt_options or {})}
+        self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", {"x": x, "p": p, "f": objective, "g": g}, options)
+        lower, upper = chain.params.lower, chain.params.upper
+        self.lbx = np.r_[np.repeat(lower, n), np.full(n * self.n_wrench, -np.inf)]
+        self.ubx = np.r_[np.repeat(upper, n), np.full(n * self.n_wrench, np.inf)]
+
+    def _point_constraints(self):
+        """g(q, qd, qdd, w) at one collocation point, with its bounds: actuator limits (<= 0),
+        leading foot unilateral / friction / COP, body heights, and in double contact the pinned
+        trailing foot (position, velocity, acceleration), its pitch and its wrench's limits.
+        Forces are scaled by the weight."""
+        q, qd, qdd = ca.SX.sym("q", 6), ca.SX.sym("qd", 6), ca.SX.sym("qdd", 6)
+        w = ca.SX.sym("w", 3)  # trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
+        g, lo, hi = [], [], []
+
+        def add(expr, lower, upper):
+            g.append(expr)
+            size = expr.shape[0]
+            lo.extend([lower] * size)
+            hi.extend([upper] * size)
+
+        local = ca.DM(self.geometry.metatarsal_local)
+        tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
+        add(ca.vertcat(*[ca.vertcat(*j.limits(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
+            -np.inf, 0.0)
+        add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf, 0.0)
+        clearance = self.contact.g(q)
+        add(clearance[:16], 0.0, np.inf)
+        if self.double:
+            metatarsal = self.chain.point(q, local)
+            velocity = ca.jtimes(metatarsal, q, qd)
+            acceleration = ca.jtimes(velocity, q, qd) + ca.jtimes(metatarsal, q, qdd)
+            add(ca.vertcat(metatarsal - ca.DM([self.geometry.metatarsal_x, 0.0]), velocity, acceleration), 0.0, 0.0)
+            add(clearance[18], 0.0, self.geometry.max_heel_up)
+            # the moment about the metatarsal point of a ground force with its COP on the toe patch
+            add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, 0.0)
+        function = ca.Function("point_constraints", [q, qd, qdd, w], [ca.vertcat(*g)])
+        return function, np.array(lo), np.array(hi)
+
+    def _foot_wrench(self, fx, fy, moment, cop_min, cop_max):
+        """Unilateral, friction cone and COP in [cop_min, cop_max] as g <= 0, scaled by the weight.
+        `moment` is about the point from which the COP is measured: COP = moment / fy."""
+        mu, W = self.limits.friction, self.weight
+        return ca.vertcat(-fy, fx - mu * fy, -fx - mu * fy, moment - cop_max * fy, cop_min * fy - moment) / W
+
+    def static_start(self, q: np.ndarray) -> np.ndarray:
+        """Decision variables of the trajectory that stays at q, the trailing foot carrying a third
+        of the weight at the middle of its patch."""
+        n = self.mesh.n_control
+        x = np.repeat(q, n)
+        if self.double:
+            share = self.weight / 3
+            x = np.r_[x, np.zeros(n), np.full(n, share), np.full(n, share * self.limits.patch_c / 2)]
+        return x
+
+    def solve(self, point, direction: float, x0: np.ndarray) -> dict:
+        start = time.perf_counter()
+        sol = self.solver(x0=x0, p=np.r_[point, direction], lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        stats = self.solver.stats()
+        x = np.asarray(sol["x"]).ravel()
+        return {"x": x, "v": -float(sol["f"]) * direction, "return_status": stats["return_status"],
+                "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
+                "solve_s": time.perf_counter() - start}
+
+    def trajectories(self, x: np.ndarray):
+        """(q spline, trailing wrench spline or None) of a solution."""
+        n = self.mesh.n_control
+        q = self.mesh.spline(x[: 6 * n].reshape(6, n).T)
+        w = self.mesh.spline(x[6 * n:].reshape(3, n).T) if self.double else None
+        return q, w
+
+
+INFEASIBLE = ("Infeasible_Problem_Detected",)
+
+
+def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple[str, np.ndarray]],
+                tolerances, check_points_per_interval: int) -> dict:
+    """Solve from each start and keep the best solution that passes the independent check.
+
+    status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
+    infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
+    restoration failure, a solution that fails the check)."""
+    from .bsb_check import check
+
+    attempts, best = [], None
+    for name, x0 in starts:
+        try:
+            result = problem.solve(point, direction, x0)
+        except Exception as err:  # a crashing solve is a failure of this start, not of the run
+            attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0, "solve_s": 0.0})
+            continue
+        result["start"] = name
+        attempts.append(result)
+        if not result["success"]:
+            continue
+        result["check"] = check(problem, pin_model, result["x"], point, check_points_per_interval, tolerances)
+        if result["check"]["max_violation"] <= 1.0 and (best is None or result["v"] * direction > best["v"] * direction):
+            best = result
+    record = {"starts": len(starts), "iterations": sum(a["iterations"] for a in attempts),
+              "solve_s": sum(a["solve_s"] for a in attempts),
+              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}" for a in attempts)}
+    if best is not None:
+        return {**record, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
+                "x": best["x"], "check": best["check"]}
+    infeasible = all(a["return_status"] in INFEASIBLE for a in attempts)
+    checked = [a for a in attempts if "check" in a]
+    closest = min(checked, key=lambda a: a["check"]["max_violation"]) if checked else None
+    return {**record, "status": "no_balanced_state" if infeasible else "solver_failure", "v_extreme_mps": np.nan,
+            "best_start": closest["start"] if closest else "", "x": closest["x"] if closest else None,
+            "check": closest["check"] if closest else None}
+
+
+def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
+              tolerances, check_points_per_interval: int, log=None) -> list[dict]:
+    """All points of one grid row in one direction by continuation: a sweep left to right, each
+    point started from its static configuration (`reach`) and from its left neighbour's solution,
+    then a sweep right to left started from the right neighbour's; the better checked result wins."""
+    order = np.argsort(points[:, 0])
+    results: dict[int, dict] = {}
+    for sweep in (order, order[::-1]):
+        previous = None
+        for i in sweep:
+            starts = [] if i in results else [("static", problem.static_start(reach[i]))]
+            if previous is not None and previous["status"] == "balanced":
+                starts.append(("neighbour", previous["x"]))
+            if starts:
+                result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
+                                     check_points_per_interval)
+                results[i] = _better(results[i], result, direction) if i in results else result
+            previous = results[i]
+            if log and starts:
+                log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
+                    f"v={results[i]['v_extreme_mps']:.4f} ({results[i]['iterations']} it, {results[i]['solve_s']:.2f} s)")
+    return [results[i] for i in range(len(points))]
+
+
+def _better(a: dict, b: dict, direction: float) -> dict:
+    """The better of two results for one point (a balanced one with the larger d * v), with the
+    work of both."""
+    work = {k: a[k] + b[k] for k in ("starts", "iterations", "solve_s")}
+    work["return_statuses"] = f"{a['return_statuses']};{b['return_statuses']}"
+    balanced = [r for r in (a, b) if r["status"] == "balanced"]
+    if balanced:
+        return {**max(balanced, key=lambda r: r["v_extreme_mps"] * direction), **work}
+    status = "no_balanced_state" if a["status"] == b["status"] == "no_balanced_state" else "solver_failure"
+    return {**b, **work, "status": status}
