@@ -88,7 +88,7 @@ def test_objective_is_the_initial_com_velocity(parts, planar_chain):
 def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, planar_chain):
     _, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)))]
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
     forward = bsb.solve_point(problem, pin_model, point, 1.0, start, TOLERANCES, 10)
     assert forward["status"] in ("balanced", "solver_failure")
     if forward["status"] == "balanced":  # a maximum over trajectories includes standing still
@@ -100,12 +100,27 @@ def test_three_outcomes(parts, planar_chain):
     geometry, problem, pin_model, contact = parts
     reach = _upright_near(planar_chain, contact, (0.0, 0.98))
     # a COM 1.5 m high is outside the workspace: locally infeasible from the start
-    far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.static_start(reach))],
+    far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.static_start(reach), None)],
                           TOLERANCES, 10)
     assert far["status"] == "no_balanced_state" and np.isnan(far["v_extreme_mps"])
     # one IPOPT iteration cannot solve it: a solver failure, recorded, not dropped
     capped = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
                             {"ipopt.max_iter": 1})
-    failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach))],
+    failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach), None)],
                              TOLERANCES, 10)
     assert failed["status"] == "solver_failure" and "Maximum_Iterations_Exceeded" in failed["return_statuses"]
+
+
+def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain):
+    """REFERENCE.md: optima that meet every constraint at the collocation points can break them
+    between the points. On the 4-interval, 3-point mesh IPOPT reports success at every point of a
+    sweep, the independent check rejects each one, and each is kept as a solver failure."""
+    _, problem, pin_model, contact = parts
+    points = np.array([[x, 0.98] for x in (0.04, -0.04, 0.0)])
+    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    results = bsb.sweep_row(problem, pin_model, points, reach, -1.0, TOLERANCES, 10)
+    assert len(results) == 3
+    for result in results:
+        assert "Solve_Succeeded" in result["return_statuses"]
+        assert result["status"] == "solver_failure" and result["check"]["max_violation"] > 1.0
+        assert np.isnan(result["v_extreme_mps"])
