@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 from scipy.optimize import brentq
 
 from .chain import PlanarChain, left_leg_ik
@@ -76,7 +76,7 @@ class JointMap:
         return self.to_dh(self.to_anatomical(Q)[self.mirror_index])
 
 
-def min_jerk(times, values) -> "BSpline":
+def min_jerk(times, values) -> BSpline:
     """Minimum-jerk trajectory through the waypoints (rows of `values` at `times`), at rest at both
     ends: the quintic interpolating spline with zero end velocity and acceleration."""
     zero = np.zeros(np.asarray(values).shape[1:])
@@ -90,6 +90,13 @@ def _stance_leg(chain: PlanarChain, joints: JointMap, ankle: float, knee: float,
     ang4 = -trunk_lean  # the upper body is perpendicular to link 4, so link 4 is horizontal when upright
     theta4 = ang4 - chain.params.fixed_joint_1_rad - right.sum()
     return np.array([right[0], right[1], theta4])
+
+
+def _stance_at(chain: PlanarChain, joints: JointMap, spec: GaitSpec, waypoint: str) -> np.ndarray:
+    """theta_2..4 of the stance leg at a swing waypoint (gait_waypoints.csv)."""
+    row = spec.waypoints.set_index("waypoint").loc[waypoint]
+    return _stance_leg(chain, joints, np.deg2rad(row["stance_ankle_deg"]), np.deg2rad(row["stance_knee_deg"]),
+                       spec.trunk_lean)
 
 
 def _swing_leg(chain: PlanarChain, right: np.ndarray, sole: np.ndarray, heel_up: float) -> np.ndarray:
@@ -113,11 +120,9 @@ def swing_waypoints(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geomet
                "foothold": np.array([geometry.step_length, 0.0])}
     poses = [start]
     for r in wp.itertuples():
-        if r.waypoint == "swing_start":
-            continue
-        right = _stance_leg(chain, joints, np.deg2rad(r.stance_ankle_deg), np.deg2rad(r.stance_knee_deg),
-                            spec.trunk_lean)
-        poses.append(_swing_leg(chain, right, targets[r.waypoint], np.deg2rad(r.swing_foot_pitch_deg)))
+        if r.waypoint != "swing_start":
+            right = _stance_at(chain, joints, spec, r.waypoint)
+            poses.append(_swing_leg(chain, right, targets[r.waypoint], np.deg2rad(r.swing_foot_pitch_deg)))
     return wp["time_fraction"].to_numpy() * spec.swing_duration, np.array(poses)
 
 
@@ -170,15 +175,11 @@ def _sample_times(duration: float, samples_per_second: float) -> np.ndarray:
 
 def generate(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geometry: ContactGeometry) -> pd.DataFrame:
     """Joint trajectories of one step: t_s, phase, DH angles theta_k_rad and rates theta_k_radps."""
-    waypoint_stance = spec.waypoints.set_index("waypoint")
-    swing_start_right = _stance_leg(chain, joints, np.deg2rad(waypoint_stance.loc["swing_start", "stance_ankle_deg"]),
-                                    np.deg2rad(waypoint_stance.loc["swing_start", "stance_knee_deg"]), spec.trunk_lean)
-    # the foothold pose (end of swing) mirrored is the start of transfer; it depends only on the
-    # foothold waypoint, so compute it first
-    foothold = spec.waypoints[spec.waypoints.waypoint == "foothold"].iloc[0]
-    right_end = _stance_leg(chain, joints, np.deg2rad(foothold.stance_ankle_deg), np.deg2rad(foothold.stance_knee_deg),
-                            spec.trunk_lean)
-    end_pose = _swing_leg(chain, right_end, np.array([geometry.step_length, 0.0]), np.deg2rad(foothold.swing_foot_pitch_deg))
+    swing_start_right = _stance_at(chain, joints, spec, "swing_start")
+    # the start of transfer is the mirror image of the foothold pose (the end of swing)
+    foothold_pitch = spec.waypoints.set_index("waypoint").loc["foothold", "swing_foot_pitch_deg"]
+    end_pose = _swing_leg(chain, _stance_at(chain, joints, spec, "foothold"), np.array([geometry.step_length, 0.0]),
+                          np.deg2rad(foothold_pitch))
     transfer_start = joints.mirror(end_pose[:, None])[:, 0]
 
     # transfer: the leading leg by minimum jerk from the mirrored foothold pose to the swing start,

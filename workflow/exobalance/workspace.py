@@ -154,7 +154,7 @@ class ExtremeCOM:
 
     def solve(self, y: float, sign: float, starts: np.ndarray) -> dict:
         """Best solution over the starts (columns of a 6 x k array) that meets every constraint."""
-        best = {"status": "infeasible", "x": np.nan, "q": np.full(6, np.nan), "successful_starts": 0,
+        best = {"status": "not_reached", "x": np.nan, "q": np.full(6, np.nan), "successful_starts": 0,
                 "starts": starts.shape[1]}
         for q0 in starts.T:
             found = False
@@ -201,7 +201,7 @@ def x_ranges(chain: PlanarChain, contact: ContactKinematics, cloud: np.ndarray, 
             others = rng.choice(near, min(n_starts - 1, len(near)), replace=False)
             result[side] = extreme.solve(y, sign, cloud[:, np.unique(np.concatenate([extreme_first, others]))])
         table.append({**base, "method": "optimized",
-                      "status": "optimal" if all(r["status"] == "optimal" for r in result.values()) else "infeasible",
+                      "status": "optimal" if all(r["status"] == "optimal" for r in result.values()) else "not_reached",
                       "x_min_m": result["min"]["x"], "x_max_m": result["max"]["x"],
                       "starts": result["min"]["starts"] + result["max"]["starts"],
                       "successful_starts": result["min"]["successful_starts"] + result["max"]["successful_starts"],
