@@ -26,6 +26,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from .actuator import LLA, DHJoint
+from .bsb_check import check
 from .chain import PlanarChain
 from .workspace import ContactGeometry, ContactKinematics
 
@@ -212,8 +213,6 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
     restoration failure, a solution that fails the check)."""
-    from .bsb_check import check
-
     attempts, best = [], None
     for name, x0, multipliers in starts:
         try:
