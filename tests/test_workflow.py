@@ -3,8 +3,10 @@ manifests, what reruns after an edit, and errors before any job runs."""
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import zipfile
 from pathlib import Path
 
@@ -227,6 +229,28 @@ def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     assert com.com_y_m.mean() == pytest.approx(generated.com_y_m.mean(), abs=0.005)
     meta = provenance.read_provenance(workdir / "results/gait/checks.parquet")
     assert meta["params"]["source"] == "measured"
+
+
+def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
+    """Kill -9 the smoke run while the workspace jobs run; --unlock and --rerun-incomplete finish it
+    with outputs byte-identical to the uninterrupted run's (same manifests), and verify passes."""
+    workdir = copy_repo(tmp_path / "repo")
+    cmd = [SNAKEMAKE, "--cores", "2", "--configfile", "config/smoke.yaml"]
+    run = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
+    deadline = time.monotonic() + 300
+    while not (workdir / "logs" / "workspace_single.log").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    os.killpg(run.pid, signal.SIGKILL)
+    run.wait()
+    assert not (workdir / "results" / "workspace" / "MANIFEST.single.sha256").exists()  # killed mid-stage
+    snakemake(workdir, "--unlock")  # a kill -9 leaves Snakemake's lock behind
+    snakemake(workdir, "--rerun-incomplete")
+    for manifest in sorted((smoke_run / "results").glob("*/MANIFEST*.sha256")):
+        resumed = workdir / manifest.relative_to(smoke_run)
+        assert resumed.read_text() == manifest.read_text(), manifest.name
+    assert "0 problem(s)" in snakemake(workdir, "verify").stderr
 
 
 def test_measured_gear_ratio_data_changes_downstream_results(tmp_path):
