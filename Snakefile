@@ -19,6 +19,7 @@ include: "workflow/rules/model.smk"
 include: "workflow/rules/actuator.smk"
 include: "workflow/rules/workspace.smk"
 include: "workflow/rules/gait.smk"
+include: "workflow/rules/bsb.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/verify.smk"
 
@@ -29,4 +30,7 @@ rule all:
         rules.actuator.output,
         expand(rules.workspace.output, mode=["single", "double"]),
         rules.gait.output,
+        expand(rules.bsb_table.output, mode=["single", "double"]),
+        rules.bsb_summary.output,
+        rules.bsb_convergence.output,
         rules.compare.output,

@@ -8,3 +8,15 @@ workspace:
   grid_spacing_m: 0.05
 gait:
   samples_per_second: 50
+bsb:
+  intervals: 6
+  points_per_interval: 6
+  check_points_per_interval: 20
+  max_wall_time_s: 60
+  x_window_m: [-0.05, 0.05]
+  convergence:
+    points:
+    - {mode: single, com_x_m: 0.0, direction: forward}
+    meshes:
+    - {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 1.5}
+    - {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 1.5}

@@ -124,3 +124,40 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
         assert "Solve_Succeeded" in result["return_statuses"]
         assert result["status"] == "solver_failure" and result["check"]["max_violation"] > 1.0
         assert np.isnan(result["v_extreme_mps"])
+
+
+def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_foot(parts, planar_chain, params):
+    """The double contact NLP's configuration map against workspace.close_double_loop (numpy) and
+    Pinocchio's frame placement of the trailing metatarsal point."""
+    import pinocchio as pin
+    geometry, _, pin_model, _ = parts
+    rng = np.random.default_rng(3)
+    right = rng.uniform(params.lower[:3], params.upper[:3], (40, 3)).T
+    heel_up = rng.uniform(0.0, 1.0, 40)
+    reference = ws.close_double_loop(planar_chain, geometry, right, heel_up)[0]
+    lift = bsb.closed_chain(planar_chain, geometry)
+    data, frame = pin_model.createData(), pin_model.getFrameId("left_metatarsal")
+    checked = 0
+    for k in np.flatnonzero(np.all(np.isfinite(reference), axis=0)):
+        q = np.asarray(lift(np.r_[right[:, k], heel_up[k]])).ravel()
+        np.testing.assert_allclose(q, reference[:, k], atol=1e-9)
+        pin.framesForwardKinematics(pin_model, data, pm.full_configuration(q))
+        np.testing.assert_allclose(data.oMf[frame].translation[:2], [geometry.metatarsal_x, 0.0], atol=1e-9)
+        checked += 1
+    assert checked >= 10
+
+
+def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, params):
+    geometry, problem, pin_model, _ = parts
+    contact = ws.ContactKinematics(planar_chain, geometry, "double")
+    double = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL)
+    reach = ws.COMReach(planar_chain, contact)
+    seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
+    q = reach.solve(np.array([-0.02, 0.98]), seed)
+    assert q is not None
+    x = double.static_start(q)
+    g = np.asarray(double.solver.get_function("nlp_g")(x, np.r_[-0.02, 0.98, 1.0])).ravel()
+    assert np.all(g >= double.lbg - 1e-8) and np.all(g <= double.ubg + 1e-8)
+    result = bsb_check.check(double, pin_model, x, (-0.02, 0.98), 10, TOLERANCES)
+    assert result["max_violation"] <= 1e-6
+    assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)

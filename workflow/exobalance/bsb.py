@@ -23,12 +23,13 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 from scipy.interpolate import BSpline
 
 from .actuator import LLA, DHJoint
 from .bsb_check import check
 from .chain import PlanarChain
-from .workspace import ContactGeometry, ContactKinematics
+from .workspace import ContactGeometry, ContactKinematics, heel_up_angle
 
 DIRECTIONS = {"forward": 1.0, "backward": -1.0}
 
@@ -87,8 +88,36 @@ class ContactLimits:
     patch_c: float  # m, trailing toe patch length, in front of the metatarsal point
 
 
+def _wrapped(angle):
+    """The angle in (-pi, pi], smoothly (every DH joint range lies inside it)."""
+    return ca.atan2(ca.sin(angle), ca.cos(angle))
+
+
+def closed_chain(chain: PlanarChain, geometry: ContactGeometry) -> ca.Function:
+    """Double contact: the configuration q (6) as a function of the independent coordinates
+    u = (theta_2, theta_3, theta_4, heel-up pitch of the trailing foot): the trailing foot pinned at
+    its metatarsal point, the left leg by two-link inverse kinematics on the knee branch of the
+    workspace configurations (workspace.close_double_loop, branch +1)."""
+    u = ca.SX.sym("u", 4)
+    ang7 = -np.pi / 2 - u[3]
+    x7, y7 = ca.vertcat(ca.cos(ang7), ca.sin(ang7)), ca.vertcat(-ca.sin(ang7), ca.cos(ang7))
+    ankle = ca.DM([geometry.metatarsal_x, 0.0]) - geometry.metatarsal_local[1] * y7 - chain.params.lengths[6] * x7
+    positions, angles = chain.frames(ca.vertcat(u[:3], ca.DM.zeros(3)))
+    hip, ang4 = positions[:, 3], angles[3]
+    L5, L6 = chain.params.lengths[4:6]
+    d = ankle - hip
+    dist = ca.norm_2(d)
+    ang5 = ca.atan2(d[1], d[0]) + ca.acos((L5 ** 2 + dist ** 2 - L6 ** 2) / (2 * L5 * dist))
+    knee = hip + L5 * ca.vertcat(ca.cos(ang5), ca.sin(ang5))
+    ang6 = ca.atan2(ankle[1] - knee[1], ankle[0] - knee[0])
+    q = ca.vertcat(u[:3], _wrapped(ang5 - ang4), _wrapped(ang6 - ang5), _wrapped(ang7 - ang6))
+    return ca.Function("closed_chain", [u], [q])
+
+
 class BSBProblem:
     """The NLP of one contact mode and mesh, built once; grid point and direction are parameters.
+    The splines are over the mode's independent coordinates u: the six DH angles in single contact,
+    (theta_2..4, heel-up pitch) in double contact, where `closed_chain` gives the rest.
     A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers."""
 
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
@@ -100,66 +129,79 @@ class BSBProblem:
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
         self.double = contact.mode == "double"
         self.weight = chain.params.weight
+        self.lift = self._lift()
         n, times = mesh.n_control, mesh.collocation_times()
-        self.n_wrench = 3 if self.double else 0
-        self.n_x = n * (6 + self.n_wrench)
+        self.n_u, self.n_wrench = (4, 3) if self.double else (6, 0)
+        self.n_x = n * (self.n_u + self.n_wrench)
         x = ca.MX.sym("x", self.n_x)
         p = ca.MX.sym("p", 3)  # COM X, COM Y at t = 0; direction
-        control = ca.reshape(x[: 6 * n], n, 6)
+        control = ca.reshape(x[: self.n_u * n], n, self.n_u)
         B = [ca.DM(mesh.basis(times, k)) for k in range(3)]
-        Q, Qd, Qdd = ((b @ control).T for b in B)  # 6 x M
-        W = (B[0] @ ca.reshape(x[6 * n:], n, 3)).T if self.double else ca.DM.zeros(3, len(times))
+        U, Ud, Udd = ((b @ control).T for b in B)  # n_u x M
+        W = (B[0] @ ca.reshape(x[self.n_u * n:], n, 3)).T if self.double else ca.DM.zeros(3, len(times))
         point, self.lbg_point, self.ubg_point = self._point_constraints()
-        g_points = point.map(len(times))(Q, Qd, Qdd, W)
-        q0, qd0 = Q[:, 0], Qd[:, 0]
-        end = ca.vertcat(Qd[:, -1], Qdd[:, -1])
+        g_points = point.map(len(times))(U, Ud, Udd, W)
+        q0, qd0, _ = self.lift(U[:, 0], Ud[:, 0], Udd[:, 0])
+        end = ca.vertcat(Ud[:, -1], Udd[:, -1])  # at rest at t_f: zero rates of u, hence of q
         g = ca.vertcat(chain.com(q0) - p[:2], end, ca.vec(g_points))
-        self.lbg = np.r_[np.zeros(2 + 12), np.tile(self.lbg_point, len(times))]
-        self.ubg = np.r_[np.zeros(2 + 12), np.tile(self.ubg_point, len(times))]
+        n_end = 2 + 2 * self.n_u
+        self.lbg = np.r_[np.zeros(n_end), np.tile(self.lbg_point, len(times))]
+        self.ubg = np.r_[np.zeros(n_end), np.tile(self.ubg_point, len(times))]
         objective = -p[2] * chain.com_velocity(q0, qd0)[0]
-        # measured on the single contact row: expand (SX) 5x faster than MX; the adaptive barrier
+        # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
         # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
-                   "expand": True, **(ipopt_options or {})}
-        nlp = {"x": x, "p": p, "f": objective, "g": g}
+                   **(ipopt_options or {})}
+        nlp = ca.Function("nlp", [x, p], [objective, g], ["x", "p"], ["f", "g"])
+        if options.pop("expand", True):
+            nlp = nlp.expand()  # once, shared by both solvers
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, options)
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp, {**options, **self.WARM})
         lower, upper = chain.params.lower, chain.params.upper
+        if self.double:  # the convex hull keeps u within its bounds between the points too
+            lower, upper = np.r_[lower[:3], 0.0], np.r_[upper[:3], geometry.max_heel_up]
         self.lbx = np.r_[np.repeat(lower, n), np.full(n * self.n_wrench, -np.inf)]
         self.ubx = np.r_[np.repeat(upper, n), np.full(n * self.n_wrench, np.inf)]
 
+    def _lift(self) -> ca.Function:
+        """(u, u', u'') -> (q, q', q''): identity in single contact, the closed chain in double."""
+        n_u = 4 if self.double else 6
+        u, ud, udd = ca.SX.sym("u", n_u), ca.SX.sym("ud", n_u), ca.SX.sym("udd", n_u)
+        if not self.double:
+            return ca.Function("lift", [u, ud, udd], [u, ud, udd])
+        q = closed_chain(self.chain, self.geometry)(u)
+        qd = ca.jtimes(q, u, ud)
+        qdd = ca.jtimes(qd, u, ud) + ca.jtimes(q, u, udd)
+        return ca.Function("lift", [u, ud, udd], [q, qd, qdd])
+
     def _point_constraints(self):
-        """g(q, qd, qdd, w) at one collocation point, with its bounds: actuator limits (<= 0),
-        leading foot unilateral / friction / COP, body heights, and in double contact the pinned
-        trailing foot (position, velocity, acceleration), its pitch and its wrench's limits.
-        Forces are scaled by the weight."""
-        q, qd, qdd = ca.SX.sym("q", 6), ca.SX.sym("qd", 6), ca.SX.sym("qdd", 6)
+        """g(u, u', u'', w) at one collocation point, with its bounds: actuator limits (<= 0),
+        leading foot unilateral / friction / COP, body heights, and in double contact the limits
+        of the dependent left leg joints and the trailing wrench's. Forces are scaled by the weight."""
+        n_u = 4 if self.double else 6
+        u, ud, udd = ca.SX.sym("u", n_u), ca.SX.sym("ud", n_u), ca.SX.sym("udd", n_u)
         w = ca.SX.sym("w", 3)  # trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
+        q, qd, qdd = self.lift(u, ud, udd)
         g, lo, hi = [], [], []
 
         def add(expr, lower, upper):
             g.append(expr)
             size = expr.shape[0]
-            lo.extend([lower] * size)
-            hi.extend([upper] * size)
+            lo.extend(np.broadcast_to(lower, size))
+            hi.extend(np.broadcast_to(upper, size))
 
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
         add(ca.vertcat(*[ca.vertcat(*j.limits(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
             -np.inf, 0.0)
         add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf, 0.0)
-        clearance = self.contact.g(q)
-        add(clearance[:16], 0.0, np.inf)
+        add(self.contact.g(q)[:16], 0.0, np.inf)
         if self.double:
-            metatarsal = self.chain.point(q, local)
-            velocity = ca.jtimes(metatarsal, q, qd)
-            acceleration = ca.jtimes(velocity, q, qd) + ca.jtimes(metatarsal, q, qdd)
-            add(ca.vertcat(metatarsal - ca.DM([self.geometry.metatarsal_x, 0.0]), velocity, acceleration), 0.0, 0.0)
-            add(clearance[18], 0.0, self.geometry.max_heel_up)
+            add(q[3:], self.chain.params.lower[3:], self.chain.params.upper[3:])
             # the moment about the metatarsal point of a ground force with its COP on the toe patch
             add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, 0.0)
-        function = ca.Function("point_constraints", [q, qd, qdd, w], [ca.vertcat(*g)])
+        function = ca.Function("point_constraints", [u, ud, udd, w], [ca.vertcat(*g)])
         return function, np.array(lo), np.array(hi)
 
     def _foot_wrench(self, fx, fy, moment, cop_min, cop_max):
@@ -168,11 +210,17 @@ class BSBProblem:
         mu, W = self.limits.friction, self.weight
         return ca.vertcat(-fy, fx - mu * fy, -fx - mu * fy, moment - cop_max * fy, cop_min * fy - moment) / W
 
+    def coordinates(self, q: np.ndarray) -> np.ndarray:
+        """The independent coordinates u of a configuration q of this mode."""
+        if not self.double:
+            return np.asarray(q, float)
+        return np.r_[q[:3], heel_up_angle(np.sum(q) + self.chain.params.fixed_joint_1_rad)]
+
     def static_start(self, q: np.ndarray) -> np.ndarray:
         """Decision variables of the trajectory that stays at q, the trailing foot carrying a third
         of the weight at the middle of its patch."""
         n = self.mesh.n_control
-        x = np.repeat(q, n)
+        x = np.repeat(self.coordinates(q), n)
         if self.double:
             share = self.weight / 3
             x = np.r_[x, np.zeros(n), np.full(n, share), np.full(n, share * self.limits.patch_c / 2)]
@@ -194,12 +242,20 @@ class BSBProblem:
                 "success": bool(stats["success"]), "iterations": int(stats["iter_count"]),
                 "solve_s": time.perf_counter() - start}
 
-    def trajectories(self, x: np.ndarray):
-        """(q spline, trailing wrench spline or None) of a solution."""
+    def splines(self, x: np.ndarray):
+        """(u spline, trailing wrench spline or None) of a solution."""
         n = self.mesh.n_control
-        q = self.mesh.spline(x[: 6 * n].reshape(6, n).T)
-        w = self.mesh.spline(x[6 * n:].reshape(3, n).T) if self.double else None
-        return q, w
+        u = self.mesh.spline(x[: self.n_u * n].reshape(self.n_u, n).T)
+        w = self.mesh.spline(x[self.n_u * n:].reshape(3, n).T) if self.double else None
+        return u, w
+
+    def states(self, x: np.ndarray, times) -> tuple[np.ndarray, ...]:
+        """Q, Qd, Qdd (len(times) x 6) and the trailing wrench W (len(times) x 3) of a solution."""
+        u, w = self.splines(x)
+        lifted = self.lift.map(len(times))(u(times).T, u.derivative(1)(times).T, u.derivative(2)(times).T)
+        Q, Qd, Qdd = (np.asarray(v).T for v in lifted)
+        W = w(times) if w is not None else np.zeros((len(times), 3))
+        return Q, Qd, Qdd, W
 
 
 INFEASIBLE = ("Infeasible_Problem_Detected",)
@@ -242,17 +298,18 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
 
 
 def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
-              tolerances, check_points_per_interval: int, log=None) -> list[dict]:
+              tolerances, check_points_per_interval: int, log=None, continuation: bool = True) -> list[dict]:
     """All points of one grid row in one direction by continuation: a sweep left to right, each
     point started from its static configuration (`reach`) and from its left neighbour's solution,
-    then a sweep right to left started from the right neighbour's; the better checked result wins."""
+    then a sweep right to left started from the right neighbour's; the better checked result wins.
+    continuation=False is the plain baseline: one cold static start per point."""
     order = np.argsort(points[:, 0])
     results: dict[int, dict] = {}
-    for sweep in (order, order[::-1]):
+    for sweep in (order, order[::-1]) if continuation else (order,):
         previous = None
         for i in sweep:
             starts = [] if i in results else [("static", problem.static_start(reach[i]), None)]
-            if previous is not None and previous["status"] == "balanced":
+            if continuation and previous is not None and previous["status"] == "balanced":
                 starts.append(("neighbour", previous["x"], previous["multipliers"]))
             if starts:
                 result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
@@ -275,3 +332,102 @@ def _better(a: dict, b: dict, direction: float) -> dict:
         return {**max(balanced, key=lambda r: r["v_extreme_mps"] * direction), **work}
     status = "no_balanced_state" if a["status"] == b["status"] == "no_balanced_state" else "solver_failure"
     return {**b, **work, "status": status}
+
+
+RESULT_COLUMNS = ["mode", "direction", "com_x_m", "com_y_m", "status", "v_extreme_mps", "max_violation",
+                  "worst_category", "final_vertical_reaction_N", "v_check_mps", "iterations", "solve_s", "starts",
+                  "best_start", "return_statuses", "horizon_s", "intervals", "points_per_interval", "grading",
+                  "check_points_per_interval"]
+
+
+def result_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict],
+                check_points_per_interval: int) -> pd.DataFrame:
+    """One row per point: outcome, extreme velocity, check, work and mesh (RESULT_COLUMNS)."""
+    mesh, rows = problem.mesh, []
+    for point, r in zip(points, results):
+        c = r["check"] or {}
+        rows.append({"mode": problem.contact.mode, "direction": direction_name, "com_x_m": point[0],
+                     "com_y_m": point[1], "status": r["status"], "v_extreme_mps": r["v_extreme_mps"],
+                     "max_violation": c.get("max_violation", np.nan), "worst_category": c.get("worst_category", ""),
+                     "final_vertical_reaction_N": c.get("final_vertical_reaction_N", np.nan),
+                     "v_check_mps": c.get("v_check_mps", np.nan), "iterations": r["iterations"],
+                     "solve_s": r["solve_s"], "starts": r["starts"], "best_start": r["best_start"],
+                     "return_statuses": r["return_statuses"], "horizon_s": mesh.horizon, "intervals": mesh.intervals,
+                     "points_per_interval": mesh.points_per_interval, "grading": mesh.grading,
+                     "check_points_per_interval": check_points_per_interval})
+    return pd.DataFrame(rows, columns=RESULT_COLUMNS)
+
+
+def trajectory_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict]) -> pd.DataFrame:
+    """The trajectory of every solution kept (balanced, or the closest rejected one) at the
+    collocation times: DH angles, rates, accelerations and, in double contact, the trailing wrench."""
+    t = problem.mesh.collocation_times()
+    frames = []
+    for point, r in zip(points, results):
+        if r["x"] is None:
+            continue
+        states = problem.states(r["x"], t)
+        table = pd.DataFrame({"mode": problem.contact.mode, "direction": direction_name, "com_x_m": point[0],
+                              "com_y_m": point[1], "status": r["status"], "t_s": t})
+        for values, suffix in zip(states, ("rad", "radps", "radps2")):
+            for k in range(6):
+                table[f"theta_{k + 2}_{suffix}"] = values[:, k]
+        if problem.double:
+            for k, name in enumerate(("trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm")):
+                table[name] = states[3][:, k]
+        frames.append(table)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["mode", "direction", "t_s"])
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything the NLPs of one run share, from the tables and the config's model, actuator,
+    workspace and bsb sections; `problem(mode, mesh)` builds one NLP."""
+    chain: PlanarChain
+    joints: list
+    lla: LLA
+    geometry: ContactGeometry
+    limits: ContactLimits
+    pin_model: object
+    tolerances: object
+    check_points_per_interval: int
+    ipopt_options: dict
+
+    @classmethod
+    def from_config(cls, tables: dict, config: dict) -> "Setup":
+        from . import actuator, bsb_check, model, pinocchio_model
+        bsb = config["bsb"]
+        params, _, _ = model.build_parameters(tables, config["model"]["fixed_joint_1_deg"],
+                                              config["physics"]["gravity_mps2"])
+        geometry = ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], config["workspace"]["max_heel_up_deg"])
+        _, lla = actuator.fit_table(tables["gear_ratio_data"], tables["lla_actuator"].iloc[0],
+                                    config["actuator"]["gear_ratio_degree"], "")
+        joints = actuator.dh_joints(tables["dh_joint_map"], tables["lla_joint_map"], tables["passive_torque"])
+        limits = ContactLimits(bsb["friction_coefficient"], geometry.heel_a, geometry.toe_b, geometry.patch_c)
+        pin_model = pinocchio_model.build_model(params, pinocchio_model.foot_points(
+            geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
+        return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model,
+                   bsb_check.Tolerances(**bsb["tolerances"]), bsb["check_points_per_interval"],
+                   {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])})
+
+    def problem(self, mode: str, mesh: Mesh, **ipopt_options) -> BSBProblem:
+        contact = ContactKinematics(self.chain, self.geometry, mode)
+        return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
+                          {**self.ipopt_options, **ipopt_options})
+
+    def sweep(self, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
+        """sweep_row with this run's check settings: the results and their result_rows table."""
+        results = sweep_row(problem, self.pin_model, points, reach, DIRECTIONS[direction_name], self.tolerances,
+                            self.check_points_per_interval, log, continuation)
+        return results, result_rows(problem, points, direction_name, results, self.check_points_per_interval)
+
+
+def mesh_from_config(bsb: dict) -> Mesh:
+    return Mesh(bsb["horizon_s"], bsb["intervals"], bsb["points_per_interval"], bsb["grading"])
+
+
+def grid_points(grid: pd.DataFrame, x_window) -> tuple[np.ndarray, np.ndarray]:
+    """(COM points, reaching configurations) of the workspace grid's BSB points inside x_window."""
+    sel = grid[grid["bsb"] & grid["in_workspace"] & grid["com_x_m"].between(*x_window)]
+    sel = sel.sort_values(["com_y_m", "com_x_m"])
+    return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()

@@ -2,7 +2,8 @@
 time grid much finer than the collocation grid (between the points too).
 
 Each category's largest violation is compared with its tolerance; `max_violation` is the largest
-ratio (<= 1 passes). The trajectory comes from scipy's B-spline of the solution's control points,
+ratio (<= 1 passes). The trajectory comes from scipy's B-spline of the solution's control points (through the closed
+chain in double contact, whose pin and pitch are checked here),
 the dynamics from Pinocchio's RNEA (the planar root joint's torque is the leading foot's ground
 wrench), the actuator limits from the shared functions of `exobalance.actuator`.
 """
@@ -45,10 +46,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     """Violations per category, max_violation, final vertical ground reaction, initial COM velocity,
     of the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`."""
     mesh, chain = problem.mesh, problem.chain
-    q_spline, w_spline = problem.trajectories(x)
     t = mesh.collocation_times(points_per_interval)
-    Q, Qd, Qdd = q_spline(t), q_spline.derivative(1)(t), q_spline.derivative(2)(t)
-    W = w_spline(t) if w_spline is not None else np.zeros((len(t), 3))
+    Q, Qd, Qdd, W = problem.states(x, t)
     data = pin_model.createData()
     lim, geometry = problem.limits, problem.geometry
     frames = {name: pin_model.getFrameId(name) for name in ("left_metatarsal", "left_heel")}
@@ -75,7 +74,9 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             record("actuator_limit", max(joint.limits(problem.lla, q[j], qd[j], tau[j])))
         record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
         record("leading_contact_force", max(-fy, abs(fx) - lim.friction * fy))
-        record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz) / max(fy, 1e-9) if fy > 0 else np.inf)
+        # the COP exists where the foot pushes; a foot without load is the contact force's category
+        if fy > tolerances.force_N:
+            record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz) / fy)
         heights = [data.oMf[b].translation[1] for b in bodies]
         heights += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
         heights += [data.oMf[frames["left_heel"]].translation[1], data.oMf[frames["left_metatarsal"]].translation[1]]
@@ -86,7 +87,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             pitch = heel_up_angle(np.sum(q) + chain.params.fixed_joint_1_rad)
             record("trailing_pitch", max(-pitch, pitch - geometry.max_heel_up))
             record("trailing_contact_force", max(-w[1], abs(w[0]) - lim.friction * w[1]))
-            record("trailing_cop", max(w[2] - lim.patch_c * w[1], -w[2]) / max(w[1], 1e-9) if w[1] > 0 else 0.0)
+            if w[1] > tolerances.force_N:
+                record("trailing_cop", max(w[2] - lim.patch_c * w[1], -w[2]) / w[1])
     final_fy = float(fy + W[-1][1])  # leading plus trailing vertical reaction at t_f
     com0 = pin.centerOfMass(pin_model, data, pm.full_configuration(Q[0]), pm.full_velocity(Qd[0]))
     record("initial_com", np.abs(com0[:2] - np.asarray(point)).max())

@@ -104,3 +104,77 @@ def joint_trajectories(trajectories, names) -> plt.Figure:
     fig.suptitle("Joint trajectories of one step (anatomical: hip extension, knee flexion, ankle plantar flexion +)")
     fig.tight_layout()
     return fig
+
+
+BSB_STYLES = {"single": ("tab:blue", "single contact"), "double": ("tab:orange", "double contact")}
+
+
+def _bsb_band(ax, env, mode):
+    color, label = BSB_STYLES[mode]
+    ok = env[env["balanced"]]
+    ax.fill_between(ok["com_x_m"], ok["v_backward_mps"], ok["v_forward_mps"], color=color, alpha=0.25,
+                    label=f"{label} BSB")
+    for direction, marker in (("forward", "^"), ("backward", "v")):
+        solved = env[env[f"{direction}_status"] == "balanced"]
+        ax.plot(solved["com_x_m"], solved[f"v_{direction}_mps"], marker, ms=3, color=color, lw=1, ls="-")
+        failed = env[env[f"{direction}_status"] == "solver_failure"]
+        ax.plot(failed["com_x_m"], np.zeros(len(failed)), "x", color=color, ms=5,
+                label=f"{label}: solver failure ({direction})" if len(failed) else None)
+
+
+def bsb_state_space(envs: dict, workspace_x: dict, geometry) -> plt.Figure:
+    """Figure 11: single and double contact BSBs in the X state space (COM X, COM X velocity), the
+    workspace X limits of the row and the base of support."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    support = {"single": (-geometry.heel_a, geometry.toe_b), "double": (geometry.metatarsal_x, geometry.toe_b)}
+    for ax, mode in zip(axes, ("single", "double")):
+        _bsb_band(ax, envs[mode], mode)
+        if mode == "double":
+            _bsb_band(ax, envs["single"], "single")
+        for x in workspace_x[mode]:
+            ax.axvline(x, color=BSB_STYLES[mode][0], ls="--", lw=1)
+        ax.axvline(np.nan, color="0.3", ls="--", lw=1, label="workspace X limits")
+        ax.axvspan(*support[mode], color="0.8", alpha=0.6, label="base of support")
+        ax.axhline(0, color="0.5", lw=0.6)
+        ax.set(xlabel="COM X (m)", title=f"{BSB_STYLES[mode][1]} (paper 000, Figure 11)")
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0].set_ylabel("COM X velocity (m/s)")
+    fig.tight_layout()
+    return fig
+
+
+def gait_against_bsb(envs: dict, com) -> plt.Figure:
+    """Figure 12: the gait's COM state trajectory, transfer against the double contact BSB and
+    swing against the single contact BSB, with each phase's start and end."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    for ax, (phase, mode) in zip(axes, (("transfer", "double"), ("swing", "single"))):
+        _bsb_band(ax, envs[mode], mode)
+        part = com[com["phase"] == phase]
+        ax.plot(part["com_x_m"], part["com_vx_mps"], color="k", lw=2, label=f"COM, {phase}")
+        ax.plot(part["com_x_m"].iloc[0], part["com_vx_mps"].iloc[0], "o", color="tab:green", ms=7, label="start")
+        ax.plot(part["com_x_m"].iloc[-1], part["com_vx_mps"].iloc[-1], "s", color="tab:red", ms=7, label="end")
+        ax.axhline(0, color="0.5", lw=0.6)
+        ax.set(xlabel="COM X (m)", title=f"{phase} against the {BSB_STYLES[mode][1]} BSB (paper 000, Figure 12)")
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0].set_ylabel("COM X velocity (m/s)")
+    fig.tight_layout()
+    return fig
+
+
+def convergence(study) -> plt.Figure:
+    """v_extreme per mesh at every study point, and the relative change to the previous mesh."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
+    for (mode, x, direction), part in study.groupby(["mode", "com_x_m", "direction"]):
+        label = f"{mode} x={x:+.2f} {direction}"
+        axes[0].plot(range(len(part)), part["v_extreme_mps"], "o-", label=label)
+        axes[1].semilogy(range(len(part)), part["relative_change"].abs(), "o-", label=label)
+    labels = study.drop_duplicates("mesh")["mesh"].tolist()
+    for ax in axes:
+        ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=6)
+    axes[0].set(ylabel="v_extreme (m/s)", title="BSB value per mesh (hollow: not balanced)")
+    axes[1].set(ylabel="|relative change| to the previous mesh", title="Mesh and horizon convergence")
+    axes[1].axhline(0.01, color="k", ls="--", lw=1, label="1 %")
+    axes[0].legend(fontsize=7)
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -331,3 +331,168 @@ properties:
         description: Time samples per second of the generated trajectories.
         unit: 1/s
         default: 100
+  bsb:
+    type: object
+    description: Balance stability boundaries (stages bsb, bsb_table, bsb_summary, bsb_convergence).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      friction_coefficient:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 3
+        description: Coulomb friction coefficient at both feet (constraint III; not given in paper 000).
+        unit: '-'
+        default: 0.8
+      horizon_s:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 20
+        description: Horizon t_f of every trajectory; static equilibrium is imposed at t_f (chosen by the
+          convergence study).
+        unit: s
+        default: 2.0
+      intervals:
+        type: integer
+        minimum: 1
+        maximum: 400
+        description: Knot intervals of the cubic B-spline joint trajectories (chosen by the convergence study).
+        unit: '-'
+        default: 20
+      points_per_interval:
+        type: integer
+        minimum: 1
+        maximum: 100
+        description: Collocation points per knot interval at which constraints I-III are imposed.
+        unit: '-'
+        default: 12
+      grading:
+        type: number
+        minimum: 1
+        maximum: 4
+        description: Knot i sits at t_f (i / intervals)^grading; > 1 refines the mesh near t = 0.
+        unit: '-'
+        default: 1.5
+      check_points_per_interval:
+        type: integer
+        minimum: 2
+        maximum: 1000
+        description: Points per knot interval of the independent Pinocchio check (finer than the collocation grid).
+        unit: '-'
+        default: 40
+      tolerances:
+        type: object
+        description: Largest violation per category that the independent check accepts.
+        unit: '-'
+        default: {}
+        additionalProperties: false
+        properties:
+          actuator_fraction:
+            type: number
+            exclusiveMinimum: 0
+            description: Torque-velocity limits of eqs. 9, 12, 13 (normalized form).
+            unit: fraction of the limit
+            default: 0.01
+          angle_rad:
+            type: number
+            exclusiveMinimum: 0
+            description: Joint limits and trailing foot pitch.
+            unit: rad
+            default: 0.001
+          force_N:
+            type: number
+            exclusiveMinimum: 0
+            description: Unilateral and friction cone constraints.
+            unit: N
+            default: 1.0
+          length_m:
+            type: number
+            exclusiveMinimum: 0
+            description: Centre of pressure, ground clearance, trailing pin, initial COM.
+            unit: m
+            default: 0.001
+          rate:
+            type: number
+            exclusiveMinimum: 0
+            description: Joint velocities and accelerations at t_f (static equilibrium).
+            unit: rad/s or rad/s^2
+            default: 0.001
+      max_iterations:
+        type: integer
+        minimum: 1
+        maximum: 100000
+        description: IPOPT iteration limit per solve.
+        unit: '-'
+        default: 500
+      max_wall_time_s:
+        type: number
+        exclusiveMinimum: 0
+        description: Wall time limit per solve (IPOPT max_wall_time); a solve that hits it is a solver_failure.
+        unit: s
+        default: 120
+      x_window_m:
+        type: array
+        items:
+          type: number
+        minItems: 2
+        maxItems: 2
+        description: Only grid points with COM X in [min, max] are solved (the smoke run solves a few).
+        unit: m
+        default:
+        - -10.0
+        - 10.0
+      convergence:
+        type: object
+        description: The discretization study (stage bsb_convergence, results/bsb/convergence.parquet).
+        unit: '-'
+        default: {}
+        additionalProperties: false
+        properties:
+          points:
+            type: array
+            description: 'Study points: mode (single|double), COM X (m; the nearest grid point of the first BSB row
+              is used) and direction (forward|backward).'
+            unit: '-'
+            items:
+              type: object
+              additionalProperties: false
+              required: [mode, com_x_m, direction]
+              properties:
+                mode:
+                  type: string
+                  enum: [single, double]
+                com_x_m:
+                  type: number
+                direction:
+                  type: string
+                  enum: [forward, backward]
+            default: []
+          meshes:
+            type: array
+            description: Meshes solved at every study point; the default mesh must be among them.
+            unit: '-'
+            items:
+              type: object
+              additionalProperties: false
+              required: [horizon_s, intervals, points_per_interval, grading]
+              properties:
+                horizon_s:
+                  type: number
+                  exclusiveMinimum: 0
+                intervals:
+                  type: integer
+                  minimum: 1
+                points_per_interval:
+                  type: integer
+                  minimum: 1
+                grading:
+                  type: number
+                  minimum: 1
+            default: []
+          relative_change:
+            type: number
+            exclusiveMinimum: 0
+            description: A refinement that changes v_extreme by less than this fraction counts as converged.
+            unit: '-'
+            default: 0.01

@@ -1,0 +1,23 @@
+"""Stage bsb_convergence: v_extreme on refined meshes and horizons at a few points (the default's evidence)."""
+import pandas as pd
+
+from exobalance import bsb, bsb_convergence, figures, provenance, stage
+
+
+def main(smk):
+    tables = stage.load_inputs(smk)
+    config = smk.params.setup
+    study = config["bsb"]["convergence"]
+    setup = bsb.Setup.from_config(tables, config)
+    grids = {mode: bsb.grid_points(pd.read_parquet(smk.input[f"{mode}_grid"]), (-10.0, 10.0))
+             for mode in ("single", "double")}
+    meshes = [bsb.Mesh(m["horizon_s"], m["intervals"], m["points_per_interval"], m["grading"]) for m in study["meshes"]]
+    table = bsb_convergence.study(setup, grids, study["points"], meshes, bsb.mesh_from_config(config["bsb"]),
+                                  study["relative_change"])
+    provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "bsb_convergence"))
+    provenance.save_figure(figures.convergence(table), [smk.output.figure_pdf, smk.output.figure_png])
+    provenance.write_manifest(smk.output.manifest, smk.output)
+
+
+if __name__ == "__main__":
+    stage.run(main, snakemake)  # noqa: F821 (injected by Snakemake)

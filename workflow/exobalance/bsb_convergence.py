@@ -1,0 +1,75 @@
+"""Discretization study of the BSB NLP: at a few grid points, v_extreme on a sequence of meshes and
+horizons, each solved from the static start and from the previous mesh's solution projected on
+the new mesh; the relative change to the previous mesh shows whether the default is converged."""
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import pandas as pd
+
+from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, solve_point
+
+
+def project(problem: BSBProblem, previous: BSBProblem, x: np.ndarray) -> np.ndarray:
+    """Decision variables of `problem` whose splines are the least-squares fit, on its collocation
+    times, of the solution x of `previous` (times beyond the previous horizon keep its end state)."""
+    q, w = previous.splines(x)
+    t = problem.mesh.collocation_times()
+    t_old = np.minimum(t, previous.mesh.horizon)
+    basis = problem.mesh.basis(t)
+    parts = [np.linalg.lstsq(basis, q(t_old), rcond=None)[0].T.ravel()]
+    if w is not None:
+        parts.append(np.linalg.lstsq(basis, w(t_old), rcond=None)[0].T.ravel())
+    return np.concatenate(parts)
+
+
+def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], default: Mesh,
+          threshold: float) -> pd.DataFrame:
+    """One row per (study point, mesh), meshes in the given order: v_extreme, its relative change
+    to the previous mesh and to the default mesh (`converged`: below `threshold`)."""
+    if default not in meshes:
+        raise ValueError(f"bsb.convergence.meshes must contain the default mesh ({default.label()})")
+    rows = []
+    for mode in sorted({p["mode"] for p in points}):
+        mode_points = [p for p in points if p["mode"] == mode]
+        previous: dict[int, tuple] = {}
+        for mesh in meshes:
+            start = time.perf_counter()
+            problem = setup.problem(mode, mesh)
+            build_s = time.perf_counter() - start
+            for k, spec in enumerate(mode_points):
+                rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s))
+    table = pd.DataFrame(rows)
+    at_default = table[table["mesh"] == default.label()].set_index(["mode", "direction", "com_x_m"])["v_extreme_mps"]
+    reference = at_default.reindex(pd.MultiIndex.from_frame(table[["mode", "direction", "com_x_m"]])).to_numpy()
+    table["relative_change_to_default"] = (table["v_extreme_mps"] - reference) / np.abs(reference)
+    table["default_mesh"] = table["mesh"] == default.label()
+    table["within_threshold_of_default"] = table["relative_change_to_default"].abs() < threshold
+    return table
+
+
+def _solve(setup, problem, grid, spec, previous, k, build_s) -> dict:
+    com, reach = grid
+    i = int(np.argmin(np.abs(com[:, 0] - spec["com_x_m"])))
+    direction = DIRECTIONS[spec["direction"]]
+    starts = [("static", problem.static_start(reach[i]), None)]
+    if k in previous and previous[k][1] is not None:
+        starts.append(("previous_mesh", project(problem, previous[k][0], previous[k][1]), None))
+    result = solve_point(problem, setup.pin_model, com[i], direction, starts, setup.tolerances,
+                         setup.check_points_per_interval)
+    v_before = previous[k][2] if k in previous else np.nan
+    previous[k] = (problem, result["x"] if result["status"] == "balanced" else None, result["v_extreme_mps"])
+    change = (result["v_extreme_mps"] - v_before) / abs(v_before) if np.isfinite(v_before) else np.nan
+    mesh = problem.mesh
+    logging.info("%s %s x=%+.3f %s: %s v=%.4f (change %.4f)", problem.contact.mode, spec["direction"], com[i][0],
+                 mesh.label(), result["status"], result["v_extreme_mps"], change)
+    check = result["check"] or {}
+    return {"mode": problem.contact.mode, "direction": spec["direction"], "com_x_m": com[i][0], "com_y_m": com[i][1],
+            "mesh": mesh.label(), "horizon_s": mesh.horizon, "intervals": mesh.intervals,
+            "points_per_interval": mesh.points_per_interval, "grading": mesh.grading,
+            "status": result["status"], "v_extreme_mps": result["v_extreme_mps"], "best_start": result["best_start"],
+            "relative_change": change,
+            "max_violation": check.get("max_violation", np.nan), "iterations": result["iterations"],
+            "solve_s": result["solve_s"], "build_s": build_s, "return_statuses": result["return_statuses"]}

@@ -1,0 +1,98 @@
+"""What the BSB tables say: the envelope per mode, the balanced X range, the paper's claims, and
+the walking gait's COM state against the BSBs (paper 000, Figures 11-12)."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+PHASE_MODES = {"transfer": "double", "swing": "single"}
+
+
+def envelope(results: pd.DataFrame, y: float) -> pd.DataFrame:
+    """Per grid point of row y: the forward (largest) and backward (smallest) balanced COM X
+    velocity and each direction's status; `balanced` when both directions have a solution."""
+    row = results[np.isclose(results["com_y_m"], y)]
+    wide = row.pivot_table(index="com_x_m", columns="direction", values="v_extreme_mps", aggfunc="first",
+                           dropna=False)
+    status = row.pivot_table(index="com_x_m", columns="direction", values="status", aggfunc="first")
+    out = pd.DataFrame({"com_x_m": wide.index.to_numpy()})
+    for direction in ("forward", "backward"):
+        out[f"v_{direction}_mps"] = wide[direction].to_numpy() if direction in wide else np.nan
+        out[f"{direction}_status"] = status[direction].to_numpy() if direction in status else "not_solved"
+    out["balanced"] = (out["forward_status"] == "balanced") & (out["backward_status"] == "balanced")
+    return out
+
+
+def balanced_range(env: pd.DataFrame) -> tuple[float, float]:
+    x = env.loc[env["balanced"], "com_x_m"]
+    return (float(x.min()), float(x.max())) if len(x) else (np.nan, np.nan)
+
+
+def inside(env: pd.DataFrame, x, v) -> np.ndarray:
+    """Whether the COM states (x, v) lie within the BSB: between its backward and forward velocity,
+    linearly interpolated between neighbouring balanced grid points, and within the balanced X range."""
+    env = env[env["balanced"]]
+    x, v = np.asarray(x, float), np.asarray(v, float)
+    if len(env) == 0:
+        return np.zeros(len(x), bool)
+    lo = np.interp(x, env["com_x_m"], env["v_backward_mps"])
+    hi = np.interp(x, env["com_x_m"], env["v_forward_mps"])
+    within_x = (x >= env["com_x_m"].min()) & (x <= env["com_x_m"].max())
+    return within_x & (v >= lo) & (v <= hi)
+
+
+def _rows_of_mode(mode: str, results: pd.DataFrame, env: pd.DataFrame, xrange: pd.DataFrame, y: float) -> list:
+    x_min, x_max = balanced_range(env)
+    optimized = xrange[np.isclose(xrange["y_m"], y) & (xrange["method"] == "optimized")]
+    ws_min, ws_max = (float(optimized["x_min_m"].iloc[0]), float(optimized["x_max_m"].iloc[0])) if len(optimized) \
+        else (np.nan, np.nan)
+    grid = env["com_x_m"]
+    balanced = results[results["status"] == "balanced"]["final_vertical_reaction_N"]
+    rows = [(mode, "balanced_x_min", x_min, "m", "smallest grid X with a balanced state in both directions"),
+            (mode, "balanced_x_max", x_max, "m", "largest grid X with a balanced state in both directions"),
+            (mode, "workspace_x_min", ws_min, "m", "optimized workspace X range at this row"),
+            (mode, "workspace_x_max", ws_max, "m", "optimized workspace X range at this row"),
+            (mode, "grid_x_min", float(grid.min()) if len(grid) else np.nan, "m", "first solved grid point"),
+            (mode, "grid_x_max", float(grid.max()) if len(grid) else np.nan, "m", "last solved grid point"),
+            (mode, "final_vertical_reaction_min", float(balanced.min()) if len(balanced) else np.nan, "N",
+             "total vertical ground reaction at t_f over balanced solutions (paper: 1,124.9 N for all)"),
+            (mode, "final_vertical_reaction_max", float(balanced.max()) if len(balanced) else np.nan, "N",
+             "total vertical ground reaction at t_f over balanced solutions")]
+    for (direction, status), n in results.groupby(["direction", "status"]).size().items():
+        rows.append((mode, f"{direction}_{status}", float(n), "points", "solves with this outcome"))
+    return rows
+
+
+def summary(results: dict, xranges: dict, y: float) -> pd.DataFrame:
+    """The balanced X range, outcome counts and final reactions per mode, and whether the double
+    contact BSB lies inside the single contact BSB where both exist (paper: yes)."""
+    envs = {mode: envelope(results[mode], y) for mode in results}
+    rows = [r for mode in results for r in _rows_of_mode(mode, results[mode], envs[mode], xranges[mode], y)]
+    both = envs["double"][envs["double"]["balanced"]].merge(envs["single"][envs["single"]["balanced"]], on="com_x_m",
+                                                             suffixes=("_double", "_single"))
+    excess = np.maximum(both["v_forward_mps_double"] - both["v_forward_mps_single"],
+                        both["v_backward_mps_single"] - both["v_backward_mps_double"])
+    rows += [("both", "common_balanced_points", float(len(both)), "points", "grid X balanced in both modes"),
+             ("both", "double_outside_single_max", float(excess.max()) if len(both) else np.nan, "m/s",
+              "largest amount by which the double BSB leaves the single BSB (<= 0: inside)"),
+             ("both", "double_inside_single_fraction", float(np.mean(excess <= 1e-6)) if len(both) else np.nan, "-",
+              "share of common points where the double BSB lies inside the single BSB")]
+    return pd.DataFrame(rows, columns=["mode", "quantity", "value", "unit", "meaning"])
+
+
+def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
+    """Per gait phase, against the BSB of its contact mode (transfer: double, swing: single): the
+    share of samples inside, the first time outside (NaN if none) and the state there."""
+    rows = []
+    for phase, mode in PHASE_MODES.items():
+        part = com[com["phase"] == phase]
+        ok = inside(envs[mode], part["com_x_m"], part["com_vx_mps"])
+        first = int(np.argmin(ok)) if not ok.all() else None
+        t0, t1 = part["t_s"].iloc[0], part["t_s"].iloc[-1]
+        rows.append({"phase": phase, "bsb_mode": mode, "samples": len(part), "inside_fraction": float(ok.mean()),
+                     "first_exit_s": float(part["t_s"].iloc[first]) if first is not None else np.nan,
+                     "first_exit_phase_fraction": float((part["t_s"].iloc[first] - t0) / (t1 - t0))
+                     if first is not None else np.nan,
+                     "first_exit_com_x_m": float(part["com_x_m"].iloc[first]) if first is not None else np.nan,
+                     "first_exit_com_vx_mps": float(part["com_vx_mps"].iloc[first]) if first is not None else np.nan})
+    return pd.DataFrame(rows)

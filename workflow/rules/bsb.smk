@@ -1,0 +1,105 @@
+# Stage bsb: balance stability boundaries (paper 000, Figures 11-12). One job per contact mode and
+# direction solves that row sweep (rule bsb); bsb_table joins both directions per mode, bsb_summary
+# compares and draws, bsb_convergence is the discretization study behind the default mesh.
+
+BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
+              "gear_ratio_data", "passive_torque"]
+DIRECTIONS = ["forward", "backward"]
+
+
+def bsb_setup_params():
+    """The config sections an NLP depends on: params, so that changing any of them reruns it."""
+    return {"model": config["model"], "physics": config["physics"], "actuator": config["actuator"],
+            "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": config["bsb"]}
+
+
+rule bsb:
+    input:
+        **{name: table(name) for name in BSB_TABLES},
+        grid="results/workspace/{mode}_grid.parquet",
+    output:
+        results="results/bsb/{mode}_{direction}.parquet",
+        trajectories="results/bsb/{mode}_{direction}_trajectories.parquet",
+        manifest="results/bsb/MANIFEST.{mode}_{direction}.sha256",
+    wildcard_constraints:
+        mode="single|double",
+        direction="forward|backward",
+    params:
+        code=code_hash("bsb"),
+        setup=bsb_setup_params(),
+    log:
+        "logs/bsb_{mode}_{direction}.log",
+    benchmark:
+        "logs/bsb_{mode}_{direction}.benchmark.tsv"
+    script:
+        "../../scripts/bsb.py"
+
+
+rule bsb_table:
+    input:
+        results=expand("results/bsb/{{mode}}_{direction}.parquet", direction=DIRECTIONS),
+        trajectories=expand("results/bsb/{{mode}}_{direction}_trajectories.parquet", direction=DIRECTIONS),
+    output:
+        results=report("results/bsb/{mode}.parquet", caption="../report/bsb.rst", category="BSB",
+                       subcategory="{mode}"),
+        trajectories=report("results/bsb/{mode}_trajectories.parquet", caption="../report/bsb.rst", category="BSB",
+                            subcategory="{mode}"),
+        manifest="results/bsb/MANIFEST.{mode}.sha256",
+    wildcard_constraints:
+        mode="single|double",
+    params:
+        code=code_hash("bsb_table"),
+    log:
+        "logs/bsb_table_{mode}.log",
+    script:
+        "../../scripts/bsb_table.py"
+
+
+rule bsb_summary:
+    input:
+        foot_and_gait=table("foot_and_gait"),
+        ref_mina_numbers=table("ref_mina_numbers"),
+        single="results/bsb/single.parquet",
+        double="results/bsb/double.parquet",
+        single_xrange="results/workspace/single_xrange.parquet",
+        double_xrange="results/workspace/double_xrange.parquet",
+        com=rules.gait.output.com,
+    output:
+        summary=report("results/bsb/summary.parquet", caption="../report/bsb.rst", category="BSB"),
+        gait=report("results/bsb/gait_inside.parquet", caption="../report/bsb.rst", category="BSB"),
+        fig11_pdf=report("results/figures/fig11_bsb.pdf", caption="../report/fig11.rst", category="Figures"),
+        fig11_png=report("results/figures/fig11_bsb.png", caption="../report/fig11.rst", category="Figures"),
+        fig12_pdf=report("results/figures/fig12_gait_bsb.pdf", caption="../report/fig12.rst", category="Figures"),
+        fig12_png=report("results/figures/fig12_gait_bsb.png", caption="../report/fig12.rst", category="Figures"),
+        manifest="results/bsb/MANIFEST.summary.sha256",
+    params:
+        code=code_hash("bsb_summary"),
+        bsb_rows_m=config["workspace"]["bsb_rows_m"],
+        max_heel_up_deg=config["workspace"]["max_heel_up_deg"],
+    log:
+        stage_log("bsb_summary"),
+    script:
+        "../../scripts/bsb_summary.py"
+
+
+rule bsb_convergence:
+    input:
+        **{name: table(name) for name in BSB_TABLES},
+        single_grid="results/workspace/single_grid.parquet",
+        double_grid="results/workspace/double_grid.parquet",
+    output:
+        table=report("results/bsb/convergence.parquet", caption="../report/bsb_convergence.rst", category="BSB"),
+        figure_pdf=report("results/figures/bsb_convergence.pdf", caption="../report/bsb_convergence.rst",
+                          category="Figures"),
+        figure_png=report("results/figures/bsb_convergence.png", caption="../report/bsb_convergence.rst",
+                          category="Figures"),
+        manifest="results/bsb/MANIFEST.convergence.sha256",
+    params:
+        code=code_hash("bsb_convergence"),
+        setup=bsb_setup_params(),
+    log:
+        stage_log("bsb_convergence"),
+    benchmark:
+        "logs/bsb_convergence.benchmark.tsv"
+    script:
+        "../../scripts/bsb_convergence.py"
