@@ -68,14 +68,15 @@ gait:
 bsb:
   friction_coefficient: 0.8
   horizon_s: 2.0
-  intervals: 20
-  points_per_interval: 12
-  grading: 1.5
+  intervals: 14
+  points_per_interval: 8
+  grading: 2.5
   check_points_per_interval: 40
   tolerances:
     actuator_fraction: 0.01
     angle_rad: 0.001
     force_N: 1.0
+    moment_Nm: 1.0
     length_m: 0.001
     rate: 0.001
   max_iterations: 500
@@ -89,10 +90,9 @@ bsb:
     - {mode: single, com_x_m: -0.18, direction: backward}
     - {mode: double, com_x_m: 0.0, direction: forward}
     meshes:
-    - {horizon_s: 2.0, intervals: 10, points_per_interval: 12, grading: 1.5}
-    - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 1.5}
-    - {horizon_s: 2.0, intervals: 20, points_per_interval: 12, grading: 1.5}
-    - {horizon_s: 2.0, intervals: 28, points_per_interval: 12, grading: 1.5}
-    - {horizon_s: 2.0, intervals: 20, points_per_interval: 16, grading: 1.5}
-    - {horizon_s: 3.0, intervals: 20, points_per_interval: 12, grading: 1.5}
+    - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
+    - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
     relative_change: 0.01

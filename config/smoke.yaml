@@ -18,5 +18,5 @@ bsb:
     points:
     - {mode: single, com_x_m: 0.0, direction: forward}
     meshes:
-    - {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 1.5}
-    - {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 1.5}
+    - {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}

@@ -1,7 +1,7 @@
 """Stage bsb_summary: balanced X ranges and the paper's claims, the gait against the BSBs, Figures 11-12."""
 import pandas as pd
 
-from exobalance import bsb_summary, figures, provenance, stage, workspace
+from exobalance import bsb_summary, compare, figures, provenance, stage, workspace
 
 
 def main(smk):
@@ -15,6 +15,9 @@ def main(smk):
     prov = provenance.job_provenance(smk, "bsb_summary")
     provenance.write_table(summary, smk.output.summary, prov)
     provenance.write_table(bsb_summary.gait_against_bsb(com, envs), smk.output.gait, prov)
+    paper = bsb_summary.paper_rows(summary, tables["ref_mina_numbers"], smk.params.grid_spacing_m)
+    provenance.write_table(paper, smk.output.paper, prov)
+    provenance.write_text(compare.to_markdown(paper), smk.output.paper_markdown)
     geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], smk.params.max_heel_up_deg)
     limits = {mode: summary.loc[(summary["mode"] == mode) & summary["quantity"].isin(
         ["workspace_x_min", "workspace_x_max"]), "value"].tolist() for mode in results}

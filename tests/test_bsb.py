@@ -7,7 +7,8 @@ from exobalance import actuator, bsb, bsb_check
 from exobalance import pinocchio_model as pm
 from exobalance import workspace as ws
 
-TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, length_m=1e-3, rate=1e-3)
+TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0,
+                                  length_m=1e-3, rate=1e-3)
 SMALL = bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5)
 
 
@@ -161,3 +162,44 @@ def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, param
     result = bsb_check.check(double, pin_model, x, (-0.02, 0.98), 10, TOLERANCES)
     assert result["max_violation"] <= 1e-6
     assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)
+
+
+def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
+    """Resilience: one NLP that raises and one that hits the per-solve wall time limit are kept as
+    solver failures with their reason; every other point of the sweep is still solved."""
+    geometry, problem, pin_model, contact = parts
+    points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
+    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    solve = problem.solve
+
+    def crash_at_the_middle(point, *args, **kwargs):
+        if point[0] == 0.0:
+            raise RuntimeError("simulated crash")
+        return solve(point, *args, **kwargs)
+
+    monkeypatch.setattr(problem, "solve", crash_at_the_middle)
+    results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
+    assert len(results) == 3
+    assert results[1]["status"] == "solver_failure" and "simulated crash" in results[1]["return_statuses"]
+    assert all("Solve_Succeeded" in results[k]["return_statuses"] for k in (0, 2))
+    monkeypatch.undo()
+    slow = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+                          {"ipopt.max_wall_time": 1e-3})
+    timed_out = bsb.solve_point(slow, pin_model, points[0], 1.0, [("static", slow.static_start(reach[0]), None)],
+                                TOLERANCES, 10)
+    assert timed_out["status"] == "solver_failure"
+    assert "Maximum_WallTime_Exceeded" in timed_out["return_statuses"]
+
+
+def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
+    _, problem, pin_model, contact = parts
+    points = np.array([[0.0, 0.98], [0.0, 1.5]])
+    reach = np.array([_upright_near(planar_chain, contact, points[0])] * 2)
+    results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
+    table = bsb.result_rows(problem, points, "forward", results, 10)
+    assert list(table.columns) == bsb.RESULT_COLUMNS and len(table) == 2
+    assert table.loc[1, "status"] == "no_balanced_state" and np.isnan(table.loc[1, "v_extreme_mps"])
+    assert (table["intervals"] == SMALL.intervals).all() and (table["horizon_s"] == SMALL.horizon).all()
+    trajectories = bsb.trajectory_rows(problem, points, "forward", results)
+    kept = trajectories.groupby("com_y_m").size()
+    assert set(kept.index) <= {0.98} and (kept == len(SMALL.collocation_times())).all()

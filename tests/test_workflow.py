@@ -28,8 +28,16 @@ STAGE_OUTPUTS = {
                   for kind in ("cloud", "xrange", "boundary", "grid")],
     "gait": ["results/gait/joint_trajectories.parquet", "results/gait/com_trajectory.parquet",
              "results/gait/checks.parquet"],
+    "bsb": [f"results/bsb/{mode}_{direction}{kind}.parquet" for mode in ("single", "double")
+            for direction in ("forward", "backward") for kind in ("", "_trajectories")],
+    "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
+    "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
+                    "results/bsb/paper_vs_ours.parquet"],
+    "bsb_convergence": ["results/bsb/convergence.parquet"],
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
+FIGURES = ["fig03_actuator_limits", "fig09_workspaces", "fig10_joint_trajectories", "fig11_bsb", "fig12_gait_bsb",
+           "bsb_convergence"]
 
 
 def copy_repo(dest: Path) -> Path:
@@ -87,8 +95,7 @@ def test_smoke_run_writes_every_output(smoke_run):
         for out in outputs:
             assert (smoke_run / out).is_file(), out
     for extra in ("results/model/mina_v2_equivalent.urdf", "results/compare/paper_vs_ours.md",
-                  *(f"results/figures/{fig}.{ext}" for fig in ("fig03_actuator_limits", "fig09_workspaces",
-                                                               "fig10_joint_trajectories") for ext in ("pdf", "png"))):
+                  *(f"results/figures/{fig}.{ext}" for fig in FIGURES for ext in ("pdf", "png"))):
         assert (smoke_run / extra).stat().st_size > 0
     assert planned_jobs(smoke_run) == set()
 
@@ -100,7 +107,7 @@ def test_report_registers_every_figure_and_table(smoke_run):
         files = {Path(name).name for name in report.namelist() if "/data/raw/" in name}
     produced = {p.name for p in (smoke_run / "results").rglob("*") if p.suffix in (".parquet", ".pdf", ".png")}
     assert produced <= files
-    assert {"mina_v2_equivalent.urdf", "paper_vs_ours.md"} <= files
+    assert {"mina_v2_equivalent.urdf", "paper_vs_ours.md"} <= files  # compare's and bsb_summary's
     assert "MANIFEST.sha256" not in files
 
 
@@ -158,23 +165,28 @@ def _bump_first_number(column):
 
 
 MODEL, ACTUATOR, WORKSPACE, GAIT = "model", "actuator", "workspace", "gait"
+BSB = {"bsb", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
+SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 
 
 @pytest.mark.parametrize("path, edit, expected", [
-    ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {ACTUATOR}),
-    ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {MODEL, WORKSPACE, GAIT}),
-    ("config/tables/mina_v2/table1_passive_torque.csv", _bump_first_number("B2_Nm"), {ACTUATOR}),
+    ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {ACTUATOR} | BSB),
+    ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {MODEL, WORKSPACE, GAIT} | BSB),
+    ("config/tables/mina_v2/table1_passive_torque.csv", _bump_first_number("B2_Nm"), {ACTUATOR} | BSB),
     ("config/tables/mina_v2/table3_joint_ranges.csv", _bump_first_number("robot_max_deg"),
-     {MODEL, ACTUATOR, WORKSPACE, GAIT}),
-    ("config/tables/mina_v2/gait_waypoints.csv", _bump_first_number("stance_knee_deg"), {GAIT}),
+     {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
+    ("config/tables/mina_v2/gait_waypoints.csv", _bump_first_number("stance_knee_deg"), {GAIT} | SUMMARY),
     ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {ACTUATOR}),
-    ("config/smoke.yaml", lambda t: t.replace("samples_per_second: 50", "samples_per_second: 60"), {GAIT}),
-    ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"), {WORKSPACE, GAIT}),
-    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR}),
-    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT}),
-    ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT}),
+    ("config/smoke.yaml", lambda t: t.replace("samples_per_second: 50", "samples_per_second: 60"), {GAIT} | SUMMARY),
+    ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"),
+     {WORKSPACE, GAIT} | BSB),
+    ("config/smoke.yaml", lambda t: t.replace("check_points_per_interval: 20", "check_points_per_interval: 21"), BSB),
+    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
+    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
+    ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
+    ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
     ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", set()),
-    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT}),
+    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
 ])
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):
@@ -190,7 +202,7 @@ def config_file(tmp_path, text: str) -> Path:
 
 def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
     override = config_file(tmp_path, "physics:\n  gravity_mps2: 9.81\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "all"}
+    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "all"} | BSB
 
 
 def test_a_bad_table_stops_before_any_job(smoke_run, tmp_path):
@@ -218,7 +230,7 @@ def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
 def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     """gait.source: measured reads the example trajectories and writes the same tables."""
     override = config_file(tmp_path, "gait:\n  source: measured\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "all"}
+    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "all"} | SUMMARY
     workdir = copy_repo(tmp_path / "repo")
     shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
     snakemake(workdir, "results/gait/checks.parquet", "--touch")  # the copied workspace counts as up to date
@@ -231,25 +243,34 @@ def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     assert meta["params"]["source"] == "measured"
 
 
+TIMING_COLUMNS = ["solve_s", "build_s"]  # wall times: the only values that differ between two runs
+
+
 def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
-    """Kill -9 the smoke run while the workspace jobs run; --unlock and --rerun-incomplete finish it
-    with outputs byte-identical to the uninterrupted run's (same manifests), and verify passes."""
+    """Kill -9 the smoke run while the BSB jobs run; --unlock and --rerun-incomplete finish it with
+    the uninterrupted run's results: every other stage byte-identical (same manifests), every BSB
+    table equal but for its wall times; verify passes."""
     workdir = copy_repo(tmp_path / "repo")
     cmd = [SNAKEMAKE, "--cores", "2", "--configfile", "config/smoke.yaml"]
     run = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True)
-    deadline = time.monotonic() + 300
-    while not (workdir / "logs" / "workspace_single.log").exists() and time.monotonic() < deadline:
+    deadline = time.monotonic() + 600
+    while not (workdir / "logs" / "bsb_single_forward.log").exists() and time.monotonic() < deadline:
         time.sleep(0.2)
-    time.sleep(1.0)
+    time.sleep(5.0)
     os.killpg(run.pid, signal.SIGKILL)
     run.wait()
-    assert not (workdir / "results" / "workspace" / "MANIFEST.single.sha256").exists()  # killed mid-stage
+    assert not (workdir / "results" / "bsb" / "MANIFEST.single_forward.sha256").exists()  # killed mid-stage
     snakemake(workdir, "--unlock")  # a kill -9 leaves Snakemake's lock behind
     snakemake(workdir, "--rerun-incomplete")
     for manifest in sorted((smoke_run / "results").glob("*/MANIFEST*.sha256")):
-        resumed = workdir / manifest.relative_to(smoke_run)
-        assert resumed.read_text() == manifest.read_text(), manifest.name
+        if manifest.parent.name != "bsb":
+            resumed = workdir / manifest.relative_to(smoke_run)
+            assert resumed.read_text() == manifest.read_text(), manifest.name
+    for out in STAGE_OUTPUTS["bsb"] + STAGE_OUTPUTS["bsb_table"] + STAGE_OUTPUTS["bsb_convergence"]:
+        expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
+        drop = [c for c in TIMING_COLUMNS if c in expected]
+        pd.testing.assert_frame_equal(resumed.drop(columns=drop), expected.drop(columns=drop))
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
 
 

@@ -21,9 +21,9 @@ CATEGORIES = {  # name: (unit, tolerance key)
     "actuator_limit": ("fraction of the limit", "actuator_fraction"),
     "joint_limit": ("rad", "angle_rad"),
     "leading_contact_force": ("N", "force_N"),
-    "leading_cop": ("m", "length_m"),
+    "leading_cop": ("Nm", "moment_Nm"),
     "trailing_contact_force": ("N", "force_N"),
-    "trailing_cop": ("m", "length_m"),
+    "trailing_cop": ("Nm", "moment_Nm"),
     "trailing_pin": ("m", "length_m"),
     "trailing_pitch": ("rad", "angle_rad"),
     "ground_clearance": ("m", "length_m"),
@@ -37,6 +37,7 @@ class Tolerances:
     actuator_fraction: float
     angle_rad: float
     force_N: float
+    moment_Nm: float
     length_m: float
     rate: float
 
@@ -74,9 +75,9 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             record("actuator_limit", max(joint.limits(problem.lla, q[j], qd[j], tau[j])))
         record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
         record("leading_contact_force", max(-fy, abs(fx) - lim.friction * fy))
-        # the COP exists where the foot pushes; a foot without load is the contact force's category
-        if fy > tolerances.force_N:
-            record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz) / fy)
+        # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would
+        # lack (Nm), well defined also when the foot carries almost no load
+        record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz))
         heights = [data.oMf[b].translation[1] for b in bodies]
         heights += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
         heights += [data.oMf[frames["left_heel"]].translation[1], data.oMf[frames["left_metatarsal"]].translation[1]]
@@ -87,8 +88,7 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             pitch = heel_up_angle(np.sum(q) + chain.params.fixed_joint_1_rad)
             record("trailing_pitch", max(-pitch, pitch - geometry.max_heel_up))
             record("trailing_contact_force", max(-w[1], abs(w[0]) - lim.friction * w[1]))
-            if w[1] > tolerances.force_N:
-                record("trailing_cop", max(w[2] - lim.patch_c * w[1], -w[2]) / w[1])
+            record("trailing_cop", max(w[2] - lim.patch_c * w[1], -w[2]))
     final_fy = float(fy + W[-1][1])  # leading plus trailing vertical reaction at t_f
     com0 = pin.centerOfMass(pin_model, data, pm.full_configuration(Q[0]), pm.full_velocity(Qd[0]))
     record("initial_com", np.abs(com0[:2] - np.asarray(point)).max())

@@ -96,3 +96,30 @@ def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
                      "first_exit_com_x_m": float(part["com_x_m"].iloc[first]) if first is not None else np.nan,
                      "first_exit_com_vx_mps": float(part["com_vx_mps"].iloc[first]) if first is not None else np.nan})
     return pd.DataFrame(rows)
+
+
+def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float) -> pd.DataFrame:
+    """The paper's BSB statements beside ours (compare.COLUMNS). Grid quantities agree within half
+    a grid spacing; the double BSB 'reaches' a workspace limit when its last balanced grid point is
+    within one spacing of it."""
+    from .compare import COLUMNS, _row
+    ref = numbers.set_index("quantity")["value"]
+    ours = summary.set_index(["mode", "quantity"])["value"]
+    half = grid_spacing / 2
+    rows = [_row("bsb", f"single contact balanced X {side}", "m", ref[f"single_bsb_x_{side}"],
+                 ours[("single", f"balanced_x_{side}")], half, "grid points balanced in both directions")
+            for side in ("min", "max")]
+    for mode in ("single", "double"):
+        for side in ("min", "max"):
+            rows.append(_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions", "N",
+                             ref["weight"], ours[(mode, f"final_vertical_reaction_{side}")], 0.05))
+    for side in ("min", "max"):
+        gap = ours[("double", f"balanced_x_{side}")] - ours[("double", f"workspace_x_{side}")]
+        rows.append(_row("bsb", f"double contact BSB X {side} minus workspace X {side} (paper: reaches it)", "m",
+                         0.0, gap, grid_spacing))
+    outside = ours[("both", "double_outside_single_max")]
+    row = _row("bsb", "double contact BSB beyond the single contact BSB, largest (paper: inside, <= 0)", "m/s", 0.0,
+               outside, 0.0)
+    row["agrees"] = bool(outside <= 1e-6)
+    rows.append(row)
+    return pd.DataFrame(rows, columns=COLUMNS)

@@ -9,7 +9,8 @@ DIRECTIONS = ["forward", "backward"]
 
 def bsb_setup_params():
     """The config sections an NLP depends on: params, so that changing any of them reruns it."""
-    return {"model": config["model"], "physics": config["physics"], "actuator": config["actuator"],
+    return {"model": config["model"], "physics": config["physics"],
+            "actuator": {"gear_ratio_degree": config["actuator"]["gear_ratio_degree"]},
             "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": config["bsb"]}
 
 
@@ -67,6 +68,8 @@ rule bsb_summary:
     output:
         summary=report("results/bsb/summary.parquet", caption="../report/bsb.rst", category="BSB"),
         gait=report("results/bsb/gait_inside.parquet", caption="../report/bsb.rst", category="BSB"),
+        paper=report("results/bsb/paper_vs_ours.parquet", caption="../report/bsb.rst", category="BSB"),
+        paper_markdown=report("results/bsb/paper_vs_ours.md", caption="../report/bsb.rst", category="BSB"),
         fig11_pdf=report("results/figures/fig11_bsb.pdf", caption="../report/fig11.rst", category="Figures"),
         fig11_png=report("results/figures/fig11_bsb.png", caption="../report/fig11.rst", category="Figures"),
         fig12_pdf=report("results/figures/fig12_gait_bsb.pdf", caption="../report/fig12.rst", category="Figures"),
@@ -75,6 +78,7 @@ rule bsb_summary:
     params:
         code=code_hash("bsb_summary"),
         bsb_rows_m=config["workspace"]["bsb_rows_m"],
+        grid_spacing_m=config["workspace"]["grid_spacing_m"],
         max_heel_up_deg=config["workspace"]["max_heel_up_deg"],
     log:
         stage_log("bsb_summary"),

@@ -359,21 +359,21 @@ properties:
         maximum: 400
         description: Knot intervals of the cubic B-spline joint trajectories (chosen by the convergence study).
         unit: '-'
-        default: 20
+        default: 14
       points_per_interval:
         type: integer
         minimum: 1
         maximum: 100
         description: Collocation points per knot interval at which constraints I-III are imposed.
         unit: '-'
-        default: 12
+        default: 8
       grading:
         type: number
         minimum: 1
         maximum: 4
         description: Knot i sits at t_f (i / intervals)^grading; > 1 refines the mesh near t = 0.
         unit: '-'
-        default: 1.5
+        default: 2.5
       check_points_per_interval:
         type: integer
         minimum: 2
@@ -406,10 +406,17 @@ properties:
             description: Unilateral and friction cone constraints.
             unit: N
             default: 1.0
+          moment_Nm:
+            type: number
+            exclusiveMinimum: 0
+            description: Centre of pressure within its contact, as the ground moment beyond the contact's edge
+              (1 Nm = the COP 1 mm outside under the full weight).
+            unit: Nm
+            default: 1.0
           length_m:
             type: number
             exclusiveMinimum: 0
-            description: Centre of pressure, ground clearance, trailing pin, initial COM.
+            description: Ground clearance, trailing pin, initial COM.
             unit: m
             default: 0.001
           rate:
@@ -467,7 +474,10 @@ properties:
                 direction:
                   type: string
                   enum: [forward, backward]
-            default: []
+            default:
+            - {mode: single, com_x_m: 0.14, direction: forward}
+            - {mode: single, com_x_m: -0.18, direction: backward}
+            - {mode: double, com_x_m: 0.0, direction: forward}
           meshes:
             type: array
             description: Meshes solved at every study point; the default mesh must be among them.
@@ -489,7 +499,12 @@ properties:
                 grading:
                   type: number
                   minimum: 1
-            default: []
+            default:
+            - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
+            - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
           relative_change:
             type: number
             exclusiveMinimum: 0
