@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-.PHONY: setup run smoke test verify clean
+.PHONY: setup run smoke test verify bench clean
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,12 @@ test: setup
 
 verify: setup
 	$(BIN)/snakemake --cores 1 verify
+
+# The BSB sweep, baseline versus the pipeline's method, on the paper grid (needs the workspace stage)
+bench: setup
+	$(BIN)/snakemake --configfile config/config.yaml --cores $(CORES) results/workspace/MANIFEST.single.sha256 \
+		results/workspace/MANIFEST.double.sha256
+	$(BIN)/python -m exobalance.bench --config config/config.yaml
 
 clean:
 	rm -rf results logs .snakemake

@@ -71,6 +71,7 @@ bsb:
   intervals: 14
   points_per_interval: 8
   grading: 2.5
+  constraint_margin: 1.0
   check_points_per_interval: 40
   tolerances:
     actuator_fraction: 0.01

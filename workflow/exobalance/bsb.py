@@ -88,6 +88,21 @@ class ContactLimits:
     patch_c: float  # m, trailing toe patch length, in front of the metatarsal point
 
 
+@dataclass(frozen=True)
+class Margins:
+    """How far inside each limit the constraints are imposed at the collocation points (units of
+    bsb_check.Tolerances); zero: exactly at the limits."""
+    actuator_fraction: float = 0.0
+    angle_rad: float = 0.0
+    force_N: float = 0.0
+    moment_Nm: float = 0.0
+    length_m: float = 0.0
+
+    @classmethod
+    def of(cls, tolerances, fraction: float) -> "Margins":
+        return cls(*(fraction * getattr(tolerances, f) for f in cls.__dataclass_fields__))
+
+
 def _wrapped(angle):
     """The angle in (-pi, pi], smoothly (every DH joint range lies inside it)."""
     return ca.atan2(ca.sin(angle), ca.cos(angle))
@@ -124,9 +139,11 @@ class BSBProblem:
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "monotone"}
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
-                 geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None):
+                 geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
+                 margins=None):
         self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
+        self.margins = margins or Margins()
         self.double = contact.mode == "double"
         self.weight = chain.params.weight
         self.lift = self._lift()
@@ -191,16 +208,21 @@ class BSBProblem:
             lo.extend(np.broadcast_to(lower, size))
             hi.extend(np.broadcast_to(upper, size))
 
+        m = self.margins  # imposed at the points, so that the check between them has room
+        wrench_upper = -np.r_[[m.force_N] * 3, [m.moment_Nm] * 2] / self.weight
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
         add(ca.vertcat(*[ca.vertcat(*j.limits(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
-            -np.inf, 0.0)
-        add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf, 0.0)
-        add(self.contact.g(q)[:16], 0.0, np.inf)
+            -np.inf, -m.actuator_fraction)
+        add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf,
+            wrench_upper)
+        # body points above the ground; the trailing heel and metatarsal rows only in single contact
+        # (in double contact the closed chain puts them on the ground and the heel-up bound keeps the heel up)
+        add(self.contact.g(q)[:14 if self.double else 16], m.length_m, np.inf)
         if self.double:
-            add(q[3:], self.chain.params.lower[3:], self.chain.params.upper[3:])
+            add(q[3:], self.chain.params.lower[3:] + m.angle_rad, self.chain.params.upper[3:] - m.angle_rad)
             # the moment about the metatarsal point of a ground force with its COP on the toe patch
-            add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, 0.0)
+            add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, wrench_upper)
         function = ca.Function("point_constraints", [u, ud, udd, w], [ca.vertcat(*g)])
         return function, np.array(lo), np.array(hi)
 
@@ -392,6 +414,7 @@ class Setup:
     tolerances: object
     check_points_per_interval: int
     ipopt_options: dict
+    margins: Margins
 
     @classmethod
     def from_config(cls, tables: dict, config: dict) -> "Setup":
@@ -406,14 +429,16 @@ class Setup:
         limits = ContactLimits(bsb["friction_coefficient"], geometry.heel_a, geometry.toe_b, geometry.patch_c)
         pin_model = pinocchio_model.build_model(params, pinocchio_model.foot_points(
             geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
-        return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model,
-                   bsb_check.Tolerances(**bsb["tolerances"]), bsb["check_points_per_interval"],
-                   {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])})
+        tolerances = bsb_check.Tolerances(**bsb["tolerances"])
+        return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model, tolerances,
+                   bsb["check_points_per_interval"],
+                   {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
+                   Margins.of(tolerances, bsb["constraint_margin"]))
 
     def problem(self, mode: str, mesh: Mesh, **ipopt_options) -> BSBProblem:
         contact = ContactKinematics(self.chain, self.geometry, mode)
         return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
-                          {**self.ipopt_options, **ipopt_options})
+                          {**self.ipopt_options, **ipopt_options}, self.margins)
 
     def sweep(self, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
         """sweep_row with this run's check settings: the results and their result_rows table."""

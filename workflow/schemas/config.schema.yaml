@@ -374,6 +374,14 @@ properties:
         description: Knot i sits at t_f (i / intervals)^grading; > 1 refines the mesh near t = 0.
         unit: '-'
         default: 2.5
+      constraint_margin:
+        type: number
+        minimum: 0
+        maximum: 10
+        description: 'At the collocation points every inequality of I-III is imposed this many check tolerances inside
+          its limit, so that a solution keeps within the tolerance between the points too (0: at the limits).'
+        unit: check tolerances
+        default: 1.0
       check_points_per_interval:
         type: integer
         minimum: 2
