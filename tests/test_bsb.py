@@ -203,3 +203,16 @@ def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
     trajectories = bsb.trajectory_rows(problem, points, "forward", results)
     kept = trajectories.groupby("com_y_m").size()
     assert set(kept.index) <= {0.98} and (kept == len(SMALL.collocation_times())).all()
+
+
+def test_margins_move_every_inequality_inside_its_limit(parts, planar_chain):
+    geometry, problem, _, contact = parts
+    margins = bsb.Margins(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0, length_m=1e-3)
+    tight = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+                           margins=margins)
+    n_act = 6 * 6
+    np.testing.assert_allclose(tight.ubg_point[:n_act], -0.01)
+    np.testing.assert_allclose(tight.ubg_point[n_act:n_act + 5] * problem.weight, [-1, -1, -1, -1, -1])
+    np.testing.assert_allclose(tight.lbg_point[n_act + 5:], 1e-3)
+    np.testing.assert_allclose(problem.ubg_point[:n_act + 5], 0.0)
+    assert bsb.Margins.of(TOLERANCES, 0.5).force_N == 0.5

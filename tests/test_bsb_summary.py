@@ -1,0 +1,62 @@
+"""The BSB summary on hand-made results: envelope, balanced range, inside test, gait table, paper rows."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from exobalance import bsb_summary
+
+
+def results(mode, rows):
+    """rows: (x, direction, status, v)."""
+    return pd.DataFrame([{"mode": mode, "com_x_m": x, "com_y_m": 1.0, "direction": d, "status": s, "v_extreme_mps": v,
+                          "final_vertical_reaction_N": 1124.9 if s == "balanced" else np.nan} for x, d, s, v in rows])
+
+
+SINGLE = results("single", [(-0.1, "forward", "balanced", 1.0), (-0.1, "backward", "balanced", 0.2),
+                            (0.0, "forward", "balanced", 0.6), (0.0, "backward", "balanced", -0.6),
+                            (0.1, "forward", "balanced", -0.2), (0.1, "backward", "solver_failure", np.nan)])
+DOUBLE = results("double", [(0.0, "forward", "balanced", 0.5), (0.0, "backward", "balanced", -0.4),
+                            (-0.1, "forward", "no_balanced_state", np.nan), (-0.1, "backward", "balanced", 0.0)])
+
+
+def test_envelope_and_balanced_range():
+    env = bsb_summary.envelope(SINGLE, 1.0)
+    assert env["com_x_m"].tolist() == [-0.1, 0.0, 0.1]
+    assert env["balanced"].tolist() == [True, True, False]
+    assert bsb_summary.balanced_range(env) == (-0.1, 0.0)
+
+
+def test_inside_interpolates_between_balanced_points_and_is_false_outside_them():
+    env = bsb_summary.envelope(SINGLE, 1.0)
+    # at x = -0.05 the band is [(0.2 - 0.6) / 2, (1.0 + 0.6) / 2] = [-0.2, 0.8]
+    ok = bsb_summary.inside(env, [-0.05, -0.05, -0.05, 0.05, -0.2], [0.79, 0.81, -0.21, 0.0, 0.5])
+    assert ok.tolist() == [True, False, False, False, False]
+
+
+def test_gait_table_reports_fraction_and_first_exit():
+    envs = {"single": bsb_summary.envelope(SINGLE, 1.0), "double": bsb_summary.envelope(DOUBLE, 1.0)}
+    com = pd.DataFrame({"t_s": [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], "phase": ["transfer"] * 2 + ["swing"] * 4,
+                        "com_x_m": [0.0, 0.0, -0.1, -0.05, 0.0, 0.05], "com_vx_mps": [0.1, 0.2, 0.5, 0.5, 0.7, 0.0]})
+    table = bsb_summary.gait_against_bsb(com, envs).set_index("phase")
+    assert table.loc["transfer", "inside_fraction"] == 1.0 and np.isnan(table.loc["transfer", "first_exit_s"])
+    assert table.loc["swing", "inside_fraction"] == 0.5
+    assert table.loc["swing", "first_exit_s"] == 0.4  # (0.4 - 0.2) / (0.5 - 0.2) of the phase
+    assert table.loc["swing", "first_exit_phase_fraction"] == pytest.approx(2 / 3)
+
+
+def test_summary_and_paper_rows():
+    xranges = {mode: pd.DataFrame({"y_m": [1.0], "method": ["optimized"], "x_min_m": [lo], "x_max_m": [hi]})
+               for mode, lo, hi in (("single", -0.42, 0.42), ("double", -0.01, 0.01))}
+    summary = bsb_summary.summary({"single": SINGLE, "double": DOUBLE}, xranges, 1.0)
+    value = summary.set_index(["mode", "quantity"])["value"]
+    assert value[("single", "balanced_x_min")] == -0.1 and value[("double", "balanced_x_max")] == 0.0
+    assert value[("both", "common_balanced_points")] == 1
+    # at x = 0: forward 0.5 <= 0.6 and backward -0.4 >= -0.6, inside by 0.1 m/s
+    assert value[("both", "double_outside_single_max")] == pytest.approx(-0.1)
+    assert value[("both", "double_inside_single_fraction")] == 1.0
+    numbers = pd.DataFrame({"quantity": ["single_bsb_x_min", "single_bsb_x_max", "weight"],
+                            "value": [-0.1, 0.26, 1124.9]})
+    paper = bsb_summary.paper_rows(summary, numbers, 0.02).set_index("quantity")
+    assert paper.loc["single contact balanced X min", "agrees"]
+    assert not paper.loc["single contact balanced X max", "agrees"]
+    assert paper.loc["single contact balanced X max", "difference"] == pytest.approx(-0.26)
