@@ -80,8 +80,8 @@ bsb:
     moment_Nm: 1.0
     length_m: 0.001
     rate: 0.001
-  max_iterations: 500
-  max_wall_time_s: 120
+  max_iterations: 300
+  max_wall_time_s: 30
   x_window_m:
   - -10.0
   - 10.0

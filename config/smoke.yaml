@@ -12,7 +12,6 @@ bsb:
   intervals: 6
   points_per_interval: 6
   check_points_per_interval: 20
-  max_wall_time_s: 60
   x_window_m: [-0.05, 0.05]
   convergence:
     points:

@@ -439,13 +439,13 @@ properties:
         maximum: 100000
         description: IPOPT iteration limit per solve.
         unit: '-'
-        default: 500
+        default: 300
       max_wall_time_s:
         type: number
         exclusiveMinimum: 0
         description: Wall time limit per solve (IPOPT max_wall_time); a solve that hits it is a solver_failure.
         unit: s
-        default: 120
+        default: 30
       x_window_m:
         type: array
         items:
