@@ -122,6 +122,12 @@ def _bsb_band(ax, env, mode):
                 label=f"{label}: solver failure ({direction})" if len(failed) else None)
 
 
+def _state_axes(ax, title, legend_loc):
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.set(xlabel="COM X (m)", title=title)
+    ax.legend(fontsize=7, loc=legend_loc)
+
+
 def bsb_state_space(envs: dict, workspace_x: dict, geometry) -> plt.Figure:
     """Figure 11: single and double contact BSBs in the X state space (COM X, COM X velocity), the
     workspace X limits of the row and the base of support."""
@@ -135,9 +141,7 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry) -> plt.Figure:
             ax.axvline(x, color=BSB_STYLES[mode][0], ls="--", lw=1)
         ax.axvline(np.nan, color="0.3", ls="--", lw=1, label="workspace X limits")
         ax.axvspan(*support[mode], color="0.8", alpha=0.6, label="base of support")
-        ax.axhline(0, color="0.5", lw=0.6)
-        ax.set(xlabel="COM X (m)", title=f"{BSB_STYLES[mode][1]} (paper 000, Figure 11)")
-        ax.legend(fontsize=7, loc="upper right")
+        _state_axes(ax, f"{BSB_STYLES[mode][1]} (paper 000, Figure 11)", "upper right")
     axes[0].set_ylabel("COM X velocity (m/s)")
     fig.tight_layout()
     return fig
@@ -153,9 +157,7 @@ def gait_against_bsb(envs: dict, com) -> plt.Figure:
         ax.plot(part["com_x_m"], part["com_vx_mps"], color="k", lw=2, label=f"COM, {phase}")
         ax.plot(part["com_x_m"].iloc[0], part["com_vx_mps"].iloc[0], "o", color="tab:green", ms=7, label="start")
         ax.plot(part["com_x_m"].iloc[-1], part["com_vx_mps"].iloc[-1], "s", color="tab:red", ms=7, label="end")
-        ax.axhline(0, color="0.5", lw=0.6)
-        ax.set(xlabel="COM X (m)", title=f"{phase} against the {BSB_STYLES[mode][1]} BSB (paper 000, Figure 12)")
-        ax.legend(fontsize=7, loc="upper left")
+        _state_axes(ax, f"{phase} against the {BSB_STYLES[mode][1]} BSB (paper 000, Figure 12)", "upper left")
     axes[0].set_ylabel("COM X velocity (m/s)")
     fig.tight_layout()
     return fig
