@@ -3,7 +3,8 @@ by the pipeline's method, with wall times, time per NLP, iterations, balanced po
 largest difference in v_extreme.
 
 baseline: the same formulation and mesh, one cold static start per point, no warm start, the NLP
-          in CasADi MX (not expanded to SX), one process: what a researcher would first write.
+          in CasADi MX (not expanded to SX), no per-solve time limit, one process: what a
+          researcher would first write.
 method:   the pipeline's: SX NLP built once per mode, continuation sweeps both ways with
           multiplier warm starts plus the static start, the four (mode, direction) sweeps on
           two worker processes.
@@ -33,7 +34,8 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     setup = bsb.Setup.from_config(loaded, config)
     start = time.perf_counter()
-    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), expand=method)
+    options = {"expand": method} if method else {"expand": False, "ipopt.max_wall_time": 1e6}
+    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), **options)
     build_s = time.perf_counter() - start
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
     points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"])

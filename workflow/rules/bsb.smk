@@ -19,8 +19,10 @@ rule bsb:
         **{name: table(name) for name in BSB_TABLES},
         grid="results/workspace/{mode}_grid.parquet",
     output:
-        results="results/bsb/{mode}_{direction}.parquet",
-        trajectories="results/bsb/{mode}_{direction}_trajectories.parquet",
+        results=report("results/bsb/{mode}_{direction}.parquet", caption="../report/bsb.rst", category="BSB",
+                       subcategory="{mode} {direction}"),
+        trajectories=report("results/bsb/{mode}_{direction}_trajectories.parquet", caption="../report/bsb.rst",
+                            category="BSB", subcategory="{mode} {direction}"),
         manifest="results/bsb/MANIFEST.{mode}_{direction}.sha256",
     wildcard_constraints:
         mode="single|double",
