@@ -185,7 +185,7 @@ SUMMARY = {"bsb_summary"}  # the gait against the BSBs
     ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
     ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
     ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
-    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", set()),
+    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", SUMMARY),  # its table format
     ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
 ])
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
