@@ -185,12 +185,17 @@ SUMMARY = {"bsb_summary"}  # the gait against the BSBs
     ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
     ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
     ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
-    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", SUMMARY),  # its table format
+    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
     ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
 ])
+def compare_if_upstream(stages: set) -> set:
+    """compare reads the model, actuator, workspace and gait outputs (not the BSB ones)."""
+    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT} else set()
+
+
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):
-        assert planned_jobs(smoke_run) == expected | {"compare", "all"}
+        assert planned_jobs(smoke_run) == expected | {"all"} | compare_if_upstream(expected)
     assert planned_jobs(smoke_run) == set()
 
 
