@@ -169,6 +169,11 @@ BSB = {"bsb", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and wh
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 
 
+def compare_if_upstream(stages: set) -> set:
+    """compare reads the model, actuator, workspace and gait outputs (not the BSB ones)."""
+    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT} else set()
+
+
 @pytest.mark.parametrize("path, edit, expected", [
     ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {ACTUATOR} | BSB),
     ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {MODEL, WORKSPACE, GAIT} | BSB),
@@ -188,11 +193,6 @@ SUMMARY = {"bsb_summary"}  # the gait against the BSBs
     ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
     ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
 ])
-def compare_if_upstream(stages: set) -> set:
-    """compare reads the model, actuator, workspace and gait outputs (not the BSB ones)."""
-    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT} else set()
-
-
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):
         assert planned_jobs(smoke_run) == expected | {"all"} | compare_if_upstream(expected)
