@@ -20,6 +20,7 @@ include: "workflow/rules/actuator.smk"
 include: "workflow/rules/workspace.smk"
 include: "workflow/rules/gait.smk"
 include: "workflow/rules/bsb.smk"
+include: "workflow/rules/actuator_designs.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/verify.smk"
 
@@ -33,4 +34,5 @@ rule all:
         expand(rules.bsb_table.output, mode=["single", "double"]),
         rules.bsb_summary.output,
         rules.bsb_convergence.output,
+        rules.actuator_designs.output,
         rules.compare.output,

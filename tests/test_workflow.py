@@ -34,6 +34,7 @@ STAGE_OUTPUTS = {
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
                     "results/bsb/paper_vs_ours.parquet"],
     "bsb_convergence": ["results/bsb/convergence.parquet"],
+    "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
 FIGURES = ["fig03_actuator_limits", "fig09_workspaces", "fig10_joint_trajectories", "fig11_bsb", "fig12_gait_bsb",
@@ -118,6 +119,10 @@ def test_paper_comparison(smoke_run):
     exact = table[table.group.isin(["model", "Table 2", "Table 3", "actuator"])]
     assert len(exact) == 2 + 21 + 18 + 8
     assert exact["agrees"].all(), exact[~exact["agrees"]]
+    designs = table[table.group == "paper 002 actuators"].set_index("quantity")["agrees"]
+    assert len(designs) == 6
+    assert not designs["Generation Zero peak output torque"]  # 50.7 Nm from the specs (README)
+    assert designs.drop("Generation Zero peak output torque").all()
     rest = table[table.group.isin(["workspace", "gait"])]
     assert len(rest) == 6 and rest.ours.notna().all()
 
@@ -164,14 +169,14 @@ def _bump_first_number(column):
     return edit
 
 
-MODEL, ACTUATOR, WORKSPACE, GAIT = "model", "actuator", "workspace", "gait"
+MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
 BSB = {"bsb", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 
 
 def compare_if_upstream(stages: set) -> set:
-    """compare reads the model, actuator, workspace and gait outputs (not the BSB ones)."""
-    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT} else set()
+    """compare reads the model, actuator, workspace, gait and actuator_designs outputs (not the BSB ones)."""
+    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} else set()
 
 
 @pytest.mark.parametrize("path, edit, expected", [
@@ -191,7 +196,9 @@ def compare_if_upstream(stages: set) -> set:
     ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
     ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
     ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
-    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n", {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
+    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n",
+     {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} | BSB),
+    ("config/tables/energy_shaping/actuator_generations.csv", _bump_first_number("motor_peak_torque_Nm"), {DESIGNS}),
 ])
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):

@@ -121,3 +121,30 @@ def gait_rows(checks: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
                  "generated gait: l_s / (transfer + swing)"),
             _row("gait", "mean COM height over the step", "m", ref["mean_com_height"], ours["mean_com_height"], 0.005,
                  "generated gait: stance posture and trunk lean are assumptions (gait_waypoints.csv)")]
+
+
+def actuator_design_rows(designs: pd.DataFrame, mass: pd.DataFrame, claims: pd.DataFrame) -> list[dict]:
+    """Paper 002's stated actuator numbers against what its specs give (Generations 0-2, Table 1)."""
+    ref = claims.set_index("quantity")["value"]
+    d = designs.set_index("generation")
+    gen0, gen1, gen2 = d.loc[0], d.loc[1], d.loc[2]
+    total = mass.set_index("component").loc["total", "mass_kg"]
+    spec = (f"{gen0['motor_peak_torque_Nm']:g} Nm x {gen0['transmission_ratio']:g} x "
+            f"{gen0['efficiency_max']:g}; the paper rounds the estimate to 50")
+    over = (f"'over 150 Nm': {gen1['peak_output_torque_min_Nm']:.1f} Nm at {gen1['efficiency_min']:.1%} "
+            f"efficiency, {gen1['peak_output_torque_max_Nm']:.1f} Nm at {gen1['efficiency_max']:.1%}")
+    return [
+        _row("paper 002 actuators", "Generation Zero peak output torque", "Nm", ref["gen0_peak_torque"],
+             gen0["peak_output_torque_max_Nm"], 0.5, spec),
+        _row("paper 002 actuators", "Generation One theoretical peak output torque (upper efficiency)", "Nm",
+             ref["gen1_theoretical_peak_torque_min"], gen1["peak_output_torque_max_Nm"], 5.0, over),
+        _row("paper 002 actuators", "Generation One usable peak torque", "Nm", ref["gen1_peak_torque"],
+             gen1["usable_peak_torque_Nm"], 0.5, "the stated structural / driver limit, below the theoretical peak"),
+        _row("paper 002 actuators", "Generation One continuous torque", "Nm", ref["gen1_continuous_torque"],
+             gen1["continuous_torque_Nm"], 0.5, "stated (input); thermal limit, not derivable from the specs"),
+        _row("paper 002 actuators", "Generation Two reflected inertia / Generation One", "1",
+             ref["gen2_reflected_inertia_ratio"], gen2["reflected_inertia_vs_gen1"], 0.05,
+             f"({gen2['transmission_ratio']:g} / {gen1['transmission_ratio']:g})^2, same rotor inertia assumed"),
+        _row("paper 002 actuators", "Table 1 exoskeleton total mass", "kg", ref["exoskeleton_total_mass"], total,
+             0.005, "sum of the five components"),
+    ]
