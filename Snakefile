@@ -21,6 +21,7 @@ include: "workflow/rules/workspace.smk"
 include: "workflow/rules/gait.smk"
 include: "workflow/rules/bsb.smk"
 include: "workflow/rules/actuator_designs.smk"
+include: "workflow/rules/shaping.smk"
 include: "workflow/rules/compare.smk"
 include: "workflow/rules/verify.smk"
 
@@ -35,4 +36,5 @@ rule all:
         rules.bsb_summary.output,
         rules.bsb_convergence.output,
         rules.actuator_designs.output,
+        rules.shaping_gaits.output,
         rules.compare.output,

@@ -97,3 +97,32 @@ bsb:
     - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
     - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
     relative_change: 0.01
+shaping:
+  gravity_mps2: 9.81
+  seed_state:
+    q: [0.0, 0.0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025]
+    qd: [0.0, 0.0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144]
+  cases:
+  - {strategy: passive, kappa: 1.0, mu: 1.0}
+  - {strategy: PE, kappa: 1.0, mu: 1.1}
+  - {strategy: PE, kappa: 1.0, mu: 1.05}
+  - {strategy: PE, kappa: 1.0, mu: 0.95}
+  - {strategy: PE, kappa: 1.0, mu: 0.9}
+  - {strategy: KE, kappa: 2.0, mu: 1.0}
+  - {strategy: KE, kappa: 1.2, mu: 1.0}
+  - {strategy: KE, kappa: 0.8, mu: 1.0}
+  - {strategy: KE, kappa: 0.0, mu: 1.0}
+  - {strategy: total, kappa: 1.2, mu: 1.2}
+  - {strategy: total, kappa: 0.85, mu: 0.85}
+  simulation:
+    rtol: 1.0e-10
+    atol: 1.0e-10
+    max_phase_s: 2.0
+    min_hip_height_m: 0.4
+    samples_per_second: 500
+  fixed_point:
+    seed_steps: 6
+    tolerance: 1.0e-08
+    max_iterations: 8
+    jacobian_step: 1.0e-06
+    continuation_step: 0.1

@@ -19,3 +19,14 @@ bsb:
     meshes:
     - {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 2.5}
     - {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}
+shaping:
+  cases:
+  - {strategy: passive, kappa: 1.0, mu: 1.0}
+  - {strategy: PE, kappa: 1.0, mu: 0.9}
+  simulation:
+    rtol: 1.0e-08
+    atol: 1.0e-08
+    samples_per_second: 200
+  fixed_point:
+    seed_steps: 2
+    tolerance: 1.0e-06

@@ -519,3 +519,152 @@ properties:
             description: A refinement that changes v_extreme by less than this fraction counts as converged.
             unit: '-'
             default: 0.01
+  shaping:
+    type: object
+    description: Energy-shaping simulation of paper 002 (stages shaping_gaits, shaping_tables).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      gravity_mps2:
+        type: number
+        exclusiveMinimum: 0
+        description: Gravitational acceleration of paper 002's biped ("g = 9.81 m/s^2").
+        unit: m/s^2
+        default: 9.81
+      seed_state:
+        type: object
+        description: A post-heel-strike state (heel chart) near the passive orbit, from which the passive gait is
+          found (../shared/REFERENCE.md); q = (x, y, phi, theta_a, theta_k, theta_h, theta_sk, theta_sa).
+        unit: m, rad; m/s, rad/s
+        additionalProperties: false
+        required: [q, qd]
+        properties:
+          q:
+            type: array
+            items: {type: number}
+            minItems: 8
+            maxItems: 8
+            description: Configuration.
+            unit: m, rad
+            default: [0.0, 0.0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025]
+          qd:
+            type: array
+            items: {type: number}
+            minItems: 8
+            maxItems: 8
+            description: Velocities.
+            unit: m/s, rad/s
+            default: [0.0, 0.0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144]
+        default:
+          q: [0.0, 0.0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025]
+          qd: [0.0, 0.0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144]
+      cases:
+        type: array
+        description: Shaping cases (Table 3's rows); kappa scales the limb inertias (eq. 42), mu gravity in the
+          actuated rows (eq. 43).
+        unit: '-'
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [strategy, kappa, mu]
+          properties:
+            strategy:
+              type: string
+              enum: [passive, PE, KE, total]
+            kappa:
+              type: number
+              minimum: 0
+            mu:
+              type: number
+              exclusiveMinimum: 0
+        default:
+        - {strategy: passive, kappa: 1.0, mu: 1.0}
+        - {strategy: PE, kappa: 1.0, mu: 1.1}
+        - {strategy: PE, kappa: 1.0, mu: 1.05}
+        - {strategy: PE, kappa: 1.0, mu: 0.95}
+        - {strategy: PE, kappa: 1.0, mu: 0.9}
+        - {strategy: KE, kappa: 2.0, mu: 1.0}
+        - {strategy: KE, kappa: 1.2, mu: 1.0}
+        - {strategy: KE, kappa: 0.8, mu: 1.0}
+        - {strategy: KE, kappa: 0.0, mu: 1.0}
+        - {strategy: total, kappa: 1.2, mu: 1.2}
+        - {strategy: total, kappa: 0.85, mu: 0.85}
+      simulation:
+        type: object
+        description: Integration of each step (scipy DOP853 with event location).
+        unit: '-'
+        default: {}
+        additionalProperties: false
+        properties:
+          rtol:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 0.001
+            description: Relative integration tolerance.
+            unit: '-'
+            default: 1.0e-10
+          atol:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 0.001
+            description: Absolute integration tolerance.
+            unit: m, rad, m/s, rad/s
+            default: 1.0e-10
+          max_phase_s:
+            type: number
+            exclusiveMinimum: 0
+            description: A contact phase lasting longer is a failure.
+            unit: s
+            default: 2.0
+          min_hip_height_m:
+            type: number
+            exclusiveMinimum: 0
+            description: The biped has fallen when its hip is lower above the slope.
+            unit: m
+            default: 0.4
+          samples_per_second:
+            type: number
+            minimum: 10
+            maximum: 100000
+            description: Stored samples per second of the step on each orbit.
+            unit: 1/s
+            default: 500
+      fixed_point:
+        type: object
+        description: Newton's method on the Poincare map, with continuation between cases.
+        unit: '-'
+        default: {}
+        additionalProperties: false
+        properties:
+          seed_steps:
+            type: integer
+            minimum: 0
+            description: Forward steps before Newton, and at every continuation substep.
+            unit: steps
+            default: 6
+          tolerance:
+            type: number
+            exclusiveMinimum: 0
+            description: Convergence when max |P(z) - z| is below this.
+            unit: rad, rad/s
+            default: 1.0e-08
+          max_iterations:
+            type: integer
+            minimum: 1
+            description: Newton iterations before the case is recorded as not converged.
+            unit: '-'
+            default: 8
+          jacobian_step:
+            type: number
+            exclusiveMinimum: 0
+            description: Relative finite-difference step of the map's Jacobian.
+            unit: '-'
+            default: 1.0e-06
+          continuation_step:
+            type: number
+            exclusiveMinimum: 0
+            description: Largest change of |kappa| + |mu| between continuation substeps from one case to the next.
+            unit: '-'
+            default: 0.1
