@@ -37,4 +37,6 @@ rule all:
         rules.bsb_convergence.output,
         rules.actuator_designs.output,
         rules.shaping_gaits.output,
+        rules.shaping_tables.output,
+        rules.pe_shaping.output,
         rules.compare.output,

@@ -114,6 +114,8 @@ shaping:
   - {strategy: KE, kappa: 0.0, mu: 1.0}
   - {strategy: total, kappa: 1.2, mu: 1.2}
   - {strategy: total, kappa: 0.85, mu: 0.85}
+  - {strategy: total, kappa: 1.2, mu: 1.1}
+  - {strategy: total, kappa: 0.0, mu: 0.9}
   simulation:
     rtol: 1.0e-10
     atol: 1.0e-10
@@ -126,3 +128,8 @@ shaping:
     max_iterations: 8
     jacobian_step: 1.0e-06
     continuation_step: 0.1
+pe_shaping:
+  heel_length_m: 0.07
+  settings:
+  - {name: positive BWS, stance_bws: 0.1, swing_bws: 0.2}
+  - {name: negative BWS, stance_bws: -0.05, swing_bws: -0.1}

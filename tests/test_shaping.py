@@ -5,9 +5,10 @@ import functools
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 import pytest
 
-from exobalance import biped, gaits, shaping, walking
+from exobalance import biped, gaits, shaping, shaping_tables, walking
 from exobalance.shaping import B, Shaping
 from exobalance.tables import load_table
 
@@ -165,13 +166,14 @@ def test_fixed_point_is_a_heel_strike_state(passive_gait, model):
 
 def test_metabolic_cost_matches_a_hand_integral(passive_gait, params):
     _, gait = passive_gait
-    cost = gaits.metabolic_cost(gait.step, params.total_mass, 9.81, params.leg_length)
+    orbit = gaits.orbit_frame(gait, "passive")
+    cost = shaping_tables.metabolic_cost(orbit, params.total_mass, 9.81, params.leg_length).iloc[0]
     t = np.asarray(gait.step.samples.t)
-    v = np.asarray(gait.step.samples.human)[:, 0]
+    v = np.asarray(gait.step.samples.human)[:, 0]  # stance ankle
     by_hand = np.sum(0.5 * (v[1:] ** 2 + v[:-1] ** 2) * np.diff(t)) / (
         gait.step.period_s * (60.75 * 9.81 * 0.856) ** 2)
-    assert cost[0] == pytest.approx(by_hand)
-    assert (cost > 0).all()
+    assert cost["cost_ankle"] == pytest.approx(by_hand)
+    assert cost["cost_total"] == pytest.approx(sum(cost[f"cost_{j}"] for j in shaping_tables.JOINTS))
 
 
 def test_a_failed_case_is_recorded(params, impedance):
@@ -181,3 +183,36 @@ def test_a_failed_case_is_recorded(params, impedance):
     gait = solver.solve(Shaping(), np.r_[SEED_Q, SEED_QD][gaits.REDUCED])
     assert not gait.converged and gait.status.startswith("failure: heel phase did not end")
     assert np.isnan(gait.z).all()
+
+
+def test_tables_on_hand_made_gaits():
+    gaits_frame = pd.DataFrame([
+        {"strategy": "passive", "kappa": 1.0, "mu": 1.0, "status": "converged", "converged": True,
+         "orbitally_stable": True, "max_abs_eigenvalue": 0.5, "heel_phase_s": 0.2, "flat_phase_s": 0.2,
+         "toe_phase_s": 0.1, "step_length_m": 0.4, "step_velocity_mps": 0.8, "step_period_s": 0.5},
+        {"strategy": "PE", "kappa": 1.0, "mu": 0.81, "status": "converged", "converged": True,
+         "orbitally_stable": True, "max_abs_eigenvalue": 0.6, "heel_phase_s": 0.2, "flat_phase_s": 0.25,
+         "toe_phase_s": 0.1, "step_length_m": 0.38, "step_velocity_mps": 0.76, "step_period_s": 0.55}])
+    reference = pd.DataFrame([
+        {"strategy": "passive", "kappa": 1.0, "mu": 1.0, "step_length_m": 0.5, "step_velocity_mps": 1.0,
+         "step_period_s": 0.5},
+        {"strategy": "PE", "kappa": 1.0, "mu": 0.81, "step_length_m": 0.5, "step_velocity_mps": 0.9,
+         "step_period_s": 0.5556}])
+    t3 = shaping_tables.table3(gaits_frame, reference).set_index("mu")
+    assert t3.loc[0.81, "step_period_s_change"] == pytest.approx(0.1)
+    assert t3.loc[0.81, "step_velocity_mps_change_paper"] == pytest.approx(-0.1)
+    assert t3.loc[0.81, "step_period_s_difference"] == pytest.approx(0.55 / 0.5556 - 1)
+    t4 = shaping_tables.table4(gaits_frame, pd.DataFrame([{"mu": 0.81, "step_velocity_mps": 0.9,
+                                                             "predicted_velocity_mps": 0.9}])).iloc[0]
+    assert t4.predicted_velocity_mps == pytest.approx(0.8 * 0.9)  # v_passive sqrt(mu)
+    assert t4.prediction_error == pytest.approx(0.76 / 0.72 - 1)
+    markdown = shaping_tables.to_markdown(shaping_tables.table3(gaits_frame, reference),
+                                          shaping_tables.table4(gaits_frame, reference.iloc[:0].assign(
+                                              predicted_velocity_mps=[])))
+    assert "| PE (mu = 0.81) | 0.5000 / 0.3800 |" in markdown
+
+
+def test_tables_need_a_passive_gait():
+    frame = pd.DataFrame([{"strategy": "PE", "kappa": 1.0, "mu": 0.9, "converged": True}])
+    with pytest.raises(ValueError, match="no converged passive gait"):
+        shaping_tables.table4(frame, pd.DataFrame(columns=["mu", "step_velocity_mps", "predicted_velocity_mps"]))

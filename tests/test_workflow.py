@@ -35,10 +35,15 @@ STAGE_OUTPUTS = {
                     "results/bsb/paper_vs_ours.parquet"],
     "bsb_convergence": ["results/bsb/convergence.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
+    "shaping_gaits": ["results/shaping/gaits.parquet", "results/shaping/orbits.parquet"],
+    "shaping_tables": ["results/shaping/table3.parquet", "results/shaping/table4.parquet",
+                       "results/shaping/metabolic_cost.parquet"],
+    "pe_shaping": ["results/shaping/pe_shaping_torques.parquet"],
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
 FIGURES = ["fig03_actuator_limits", "fig09_workspaces", "fig10_joint_trajectories", "fig11_bsb", "fig12_gait_bsb",
-           "bsb_convergence"]
+           "bsb_convergence", "fig13_nominal_gait", "fig14_phase_portraits", "fig15_metabolic_cost",
+           "fig18_pe_shaping_torques"]
 
 
 def copy_repo(dest: Path) -> Path:
@@ -172,6 +177,7 @@ def _bump_first_number(column):
 MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
 BSB = {"bsb", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
+SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
 
 
 def compare_if_upstream(stages: set) -> set:
@@ -197,7 +203,11 @@ def compare_if_upstream(stages: set) -> set:
     ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
     ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
     ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n",
-     {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} | BSB),
+     {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} | BSB | SHAPING),
+    ("config/tables/energy_shaping/table2_human_impedance.csv", _bump_first_number("stiffness_Nm_per_rad"), SHAPING),
+    ("config/smoke.yaml", lambda t: t.replace("seed_steps: 2", "seed_steps: 3"), SHAPING),
+    ("workflow/exobalance/shaping_tables.py", lambda t: t + "\n# edited\n", {"shaping_tables"}),
+    ("config/tables/energy_shaping/table5_pe_shaping_model.csv", _bump_first_number("thigh_mass_kg"), {"pe_shaping"}),
     ("config/tables/energy_shaping/actuator_generations.csv", _bump_first_number("motor_peak_torque_Nm"), {DESIGNS}),
 ])
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):

@@ -180,3 +180,94 @@ def convergence(study) -> plt.Figure:
     axes[1].legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+SHAPING_COLUMNS = {"KE": "kinetic energy shaping", "PE": "potential energy shaping", "total": "total energy shaping"}
+PORTRAIT_ROWS = (("phi_rad", r"$\phi$"), ("theta_h_rad", r"hip $\theta_h$"), ("theta_sk_rad", r"swing knee $\theta_{sk}$"),
+                 ("theta_a_rad", r"stance ankle $\theta_a$"))
+
+
+def _leg_over_strides(step, strides: int):
+    """One leg's knee and ankle over `strides` strides from the periodic step: in stance it is the
+    stance leg (theta_k, theta_a), in the next step the swing leg (-theta_sk, -theta_sa: the
+    relabelling reverses the chain)."""
+    t, period = step.t_s.to_numpy(), step.t_s.max()
+    times, knee, ankle = [], [], []
+    for k in range(2 * strides):
+        stance = k % 2 == 0
+        times.append(t + k * period)
+        knee.append(step.theta_k_rad if stance else -step.theta_sk_rad)
+        ankle.append(step.theta_a_rad if stance else -step.theta_sa_rad)
+    return np.concatenate(times), np.concatenate(knee), np.concatenate(ankle)
+
+
+def nominal_gait(passive) -> plt.Figure:
+    """Figure 13: (a) knee and ankle of one leg over four strides of the passive gait, (b) the phase
+    portrait of every coordinate during one step."""
+    fig, (ax_t, ax_p) = plt.subplots(1, 2, figsize=(12, 4.2))
+    t, knee, ankle = _leg_over_strides(passive, 4)
+    ax_t.plot(t, knee, label="knee")
+    ax_t.plot(t, ankle, label="ankle")
+    ax_t.set(xlabel="t (s)", ylabel="angle (rad)", title="(a) one leg over four strides (passive gait)")
+    ax_t.legend()
+    for name in ("phi_rad", "theta_a_rad", "theta_k_rad", "theta_h_rad", "theta_sk_rad", "theta_sa_rad"):
+        ax_p.plot(passive[name], passive[f"{name}_per_s"], label=name.replace("_rad", ""))
+    ax_p.set(xlabel="angle (rad)", ylabel="rate (rad/s)", title="(b) phase portrait of one step")
+    ax_p.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def shaping_phase_portraits(orbits) -> plt.Figure:
+    """Figure 14: phase portraits of the passive and shaped gaits, a column per shaping strategy."""
+    fig, axes = plt.subplots(len(PORTRAIT_ROWS), 3, figsize=(13, 12))
+    passive = orbits[orbits.strategy == "passive"]
+    for col, (strategy, title) in enumerate(SHAPING_COLUMNS.items()):
+        cases = orbits[orbits.strategy == strategy]
+        for row, (name, label) in enumerate(PORTRAIT_ROWS):
+            ax = axes[row, col]
+            ax.plot(passive[name], passive[f"{name}_per_s"], color="k", lw=1.5, label="passive")
+            for (kappa, mu), case in cases.groupby(["kappa", "mu"]):
+                ax.plot(case[name], case[f"{name}_per_s"], lw=1, label=rf"$\kappa$={kappa:g}, $\mu$={mu:g}")
+            ax.set(xlabel=f"{label} (rad)", ylabel="rate (rad/s)")
+            if row == 0:
+                ax.set_title(title)
+                ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def metabolic_cost(costs) -> plt.Figure:
+    """Figure 15: eq. 46 summed over the actuated human joints, per case, stacked by joint."""
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    labels = [("passive" if r.strategy == "passive" else rf"{r.strategy} $\kappa$={r.kappa:g} $\mu$={r.mu:g}")
+              for r in costs.itertuples()]
+    x = np.arange(len(costs))
+    bottom = np.zeros(len(costs))
+    for joint in ("ankle", "knee", "hip", "swing_knee", "swing_ankle"):
+        values = costs[f"cost_{joint}"].to_numpy()
+        ax.bar(x, values, bottom=bottom, label=joint)
+        bottom += values
+    for xi, total in zip(x, costs.cost_total):
+        ax.text(xi, total, f"{total:.2e}", ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(x, labels, rotation=35, ha="right", fontsize=8)
+    ax.set(ylabel=r"$\sum_j \alpha_j^2$ (eq. 46)", title="Estimated metabolic cost of the human joints")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def pe_shaping_torques(torques) -> plt.Figure:
+    """Figure 18-like: eq. 47's ankle and knee commands over one gait cycle per BWS setting."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharex=True)
+    for (name, stance, swing), frame in torques.groupby(["setting", "stance_bws", "swing_bws"], sort=False):
+        for ax, joint in zip(axes, ("ankle", "knee")):
+            ax.plot(frame.gait_cycle_pct, frame[f"{joint}_Nm"],
+                    label=f"{name}: {stance:+.0%} stance, {swing:+.0%} swing BWS")
+    for ax, joint in zip(axes, ("ankle", "knee")):
+        ax.axvline(50, color="0.6", lw=0.6)
+        ax.set(xlabel="gait cycle (%)  (stance | swing)", ylabel=f"{joint} command (Nm)",
+               title=f"{joint} (eq. 47, Table 5 model)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -27,7 +27,7 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class FixedPointOptions:
-    seed_steps: int = 6  # forward steps before Newton (and at each continuation substep)
+    seed_steps: int = 6  # forward steps from the configured seed state before Newton
     tolerance: float = 1e-8  # on max |P(z) - z|
     max_iterations: int = 8
     jacobian_step: float = 1e-6  # relative finite-difference step
@@ -49,6 +49,7 @@ class Gait:
     iterations: int
     eigenvalues: np.ndarray  # of dP/dz at z
     step: StepResult | None  # one recorded step on the orbit
+    attempts: list = field(default_factory=list)  # failed continuations before this result
 
 
 def full_state(z: np.ndarray) -> np.ndarray:
@@ -65,75 +66,96 @@ def poincare(walker: Walker, z: np.ndarray, record: bool = False) -> StepResult:
 _WORKER: Walker | None = None
 
 
-def _init_worker(make_walker, shaping: Shaping):
+def _init_worker(make_walker):
     global _WORKER
     _WORKER = make_walker()
+
+
+def _map_in_worker(task: tuple[np.ndarray, Shaping]) -> np.ndarray:
+    z, shaping = task
     _WORKER.shaping = shaping
-
-
-def _map_in_worker(z: np.ndarray) -> np.ndarray:
     return poincare(_WORKER, z).end[REDUCED]
 
 
 class FixedPointSolver:
-    """Newton on P(z) - z; the Jacobian's columns run in `workers` processes."""
+    """Damped Newton on P(z) - z, continued in (kappa, mu); the Jacobian's columns run in `workers` processes."""
 
     def __init__(self, make_walker, options: FixedPointOptions = FixedPointOptions(), workers: int = 1):
         self.make_walker, self.options, self.workers = make_walker, options, workers
         self.walker = make_walker()
 
-    def jacobian(self, z: np.ndarray, pz: np.ndarray, pool) -> np.ndarray:
-        steps = self.options.jacobian_step * np.maximum(1.0, np.abs(z))
-        points = [z + h * e for h, e in zip(steps, np.eye(len(z)))]
-        images = list(pool.map(_map_in_worker, points)) if pool else [self._map(p) for p in points]
-        return np.column_stack([(image - pz) / h for image, h in zip(images, steps)])
-
-    def _map(self, z):
+    def _map(self, z, shaping: Shaping):
+        self.walker.shaping = shaping
         return poincare(self.walker, z).end[REDUCED]
 
-    def solve(self, shaping: Shaping, seed: np.ndarray, seed_shaping: Shaping = Shaping()) -> Gait:
-        """The fixed point for `shaping`, continued from the orbit through `seed` under `seed_shaping`."""
+    def jacobian(self, z: np.ndarray, pz: np.ndarray, shaping: Shaping, pool) -> np.ndarray:
+        steps = self.options.jacobian_step * np.maximum(1.0, np.abs(z))
+        points = [z + h * e for h, e in zip(steps, np.eye(len(z)))]
+        images = (list(pool.map(_map_in_worker, [(p, shaping) for p in points])) if pool
+                  else [self._map(p, shaping) for p in points])
+        return np.column_stack([(image - pz) / h for image, h in zip(images, steps)])
+
+    def solve(self, shaping: Shaping, seed: np.ndarray, seed_shaping: Shaping = Shaping(),
+              settle: bool = True) -> Gait:
+        """The fixed point for `shaping`, from `seed` (on or near the orbit of `seed_shaping`; with
+        `settle`, first simulated forward for seed_steps steps): Newton at every substep of the
+        straight path from seed_shaping to shaping (natural-parameter continuation)."""
         z = np.array(seed, dtype=float)
-        pool = (ProcessPoolExecutor(self.workers, initializer=_init_worker, initargs=(self.make_walker, shaping))
-                if self.workers > 1 else None)
+        pool = ProcessPoolExecutor(self.workers, initializer=_init_worker,
+                                   initargs=(self.make_walker,)) if self.workers > 1 else None
         try:
-            z = self._continue(seed_shaping, shaping, z)
-            return self._newton(shaping, z, pool)
+            for _ in range(self.options.seed_steps if settle else 0):
+                z = self._map(z, seed_shaping)
+            for sub in self._path(seed_shaping, shaping)[:-1]:
+                gait = self._newton(sub, z, pool, record=False)
+                if not gait.converged:
+                    return _failed(shaping, f"continuation stopped at kappa={sub.kappa:g} mu={sub.mu:g}: "
+                                            f"{gait.status}", z)
+                z = gait.z
+            return self._newton(shaping, z, pool, record=True)
         except StepFailure as err:
-            return Gait(shaping, False, f"failure: {err}", np.full_like(z, np.nan), np.nan, 0,
-                        np.full(len(z), np.nan), None)
+            return _failed(shaping, f"failure: {err}", z)
         finally:
             if pool:
                 pool.shutdown()
 
-    def _continue(self, start: Shaping, target: Shaping, z: np.ndarray) -> np.ndarray:
-        """Forward steps along the straight path from `start` to `target` in (kappa, mu)."""
-        distance = abs(target.kappa - start.kappa) + abs(target.mu - start.mu)
-        substeps = max(1, int(np.ceil(distance / self.options.continuation_step - 1e-9)))
-        for k in range(1, substeps + 1):
-            f = k / substeps
-            self.walker.shaping = Shaping(start.kappa + f * (target.kappa - start.kappa),
-                                          start.mu + f * (target.mu - start.mu))
-            for _ in range(self.options.seed_steps):
-                z = self._map(z)
-        return z
+    def _path(self, start: Shaping, target: Shaping) -> list[Shaping]:
+        substeps = max(1, int(np.ceil(_distance(start, target) / self.options.continuation_step - 1e-9)))
+        return [Shaping(start.kappa + k / substeps * (target.kappa - start.kappa),
+                        start.mu + k / substeps * (target.mu - start.mu)) for k in range(1, substeps + 1)]
 
-    def _newton(self, shaping: Shaping, z: np.ndarray, pool) -> Gait:
-        self.walker.shaping = shaping
-        jac = None
+    def _newton(self, shaping: Shaping, z: np.ndarray, pool, record: bool) -> Gait:
+        pz = self._map(z, shaping)
         for iteration in range(self.options.max_iterations + 1):
-            pz = self._map(z)
             residual = float(np.abs(pz - z).max())
             log.info("kappa=%g mu=%g Newton iteration %d: max |P(z) - z| = %.3e", shaping.kappa, shaping.mu,
                      iteration, residual)
-            jac = self.jacobian(z, pz, pool)
+            jac = self.jacobian(z, pz, shaping, pool)
             if residual < self.options.tolerance:
-                break
+                step = poincare(self.walker, z, record=True) if record else None
+                return Gait(shaping, True, "converged", z, residual, iteration, np.linalg.eigvals(jac), step)
             if iteration == self.options.max_iterations:
-                return Gait(shaping, False, "not_converged", z, residual, iteration, np.linalg.eigvals(jac), None)
-            z = z - np.linalg.solve(jac - np.eye(len(z)), pz - z)
-        step = poincare(self.walker, z, record=True)
-        return Gait(shaping, True, "converged", z, residual, iteration, np.linalg.eigvals(jac), step)
+                break
+            z, pz = self._damped_step(z, pz, np.linalg.solve(jac - np.eye(len(z)), pz - z), shaping)
+        return Gait(shaping, False, "not_converged", z, residual, iteration, np.linalg.eigvals(jac), None)
+
+    def _damped_step(self, z, pz, delta, shaping: Shaping, halvings: int = 4):
+        """z - delta, halving delta while the map fails there (the biped falls) or the residual grows."""
+        for k in range(halvings + 1):
+            candidate = z - delta / 2 ** k
+            try:
+                image = self._map(candidate, shaping)
+            except StepFailure:
+                if k == halvings:
+                    raise
+                continue
+            if np.abs(image - candidate).max() < np.abs(pz - z).max() or k == halvings:
+                return candidate, image
+        raise AssertionError("unreachable")
+
+
+def _failed(shaping: Shaping, status: str, z: np.ndarray) -> Gait:
+    return Gait(shaping, False, status, np.full_like(z, np.nan), np.nan, 0, np.full(len(z), np.nan), None)
 
 
 def _distance(a: Shaping, b: Shaping) -> float:
@@ -141,26 +163,25 @@ def _distance(a: Shaping, b: Shaping) -> float:
 
 
 def solve_cases(solver: FixedPointSolver, cases: list[Shaping], seed: np.ndarray) -> list[Gait]:
-    """Every case's gait, in order of distance from the passive one, each continued from the nearest
-    converged gait so far (the first from `seed`, a state on or near the passive orbit)."""
+    """Every case's gait, in order of distance from the passive one. Each is continued from the
+    nearest converged gait so far, then from the next nearest if that fails (the first case from
+    `seed`, a state on or near the passive orbit)."""
     passive = Shaping()
     solved: dict[Shaping, Gait] = {}
     for case in sorted(cases, key=lambda c: _distance(c, passive)):
-        converged = [g for g in solved.values() if g.converged]
-        base = min(converged, key=lambda g: _distance(g.shaping, case)) if converged else None
-        start_z, start_shaping = (base.z, base.shaping) if base else (seed, passive)
-        solved[case] = solver.solve(case, start_z, start_shaping)
-        log.info("kappa=%g mu=%g: %s (continued from kappa=%g mu=%g)", case.kappa, case.mu, solved[case].status,
-                 start_shaping.kappa, start_shaping.mu)
+        bases = sorted((g for g in solved.values() if g.converged), key=lambda g: _distance(g.shaping, case))
+        starts = [(g.z, g.shaping, False) for g in bases] or [(seed, passive, True)]
+        failures = []
+        for start_z, start_shaping, settle in starts:
+            gait = solver.solve(case, start_z, start_shaping, settle=settle)
+            log.info("kappa=%g mu=%g: %s (continued from kappa=%g mu=%g)", case.kappa, case.mu, gait.status,
+                     start_shaping.kappa, start_shaping.mu)
+            if gait.converged:
+                break
+            failures.append(f"from kappa={start_shaping.kappa:g} mu={start_shaping.mu:g}: {gait.status}")
+        gait.attempts = failures
+        solved[case] = gait
     return [solved[c] for c in cases]
-
-
-def metabolic_cost(step: StepResult, total_mass: float, gravity: float, leg_length: float) -> np.ndarray:
-    """Paper 002 eq. 46 per actuated joint: sum v_j^2 dt / (T (m g l)^2), trapezoidal in t."""
-    t = np.asarray(step.samples.t)
-    v = np.asarray(step.samples.human)
-    integral = np.trapezoid(v ** 2, t, axis=0)
-    return integral / (step.period_s * (total_mass * gravity * leg_length) ** 2)
 
 
 def summary_row(gait: Gait, walker: Walker, strategy: str) -> dict:
@@ -169,12 +190,17 @@ def summary_row(gait: Gait, walker: Walker, strategy: str) -> dict:
            "converged": gait.converged, "residual": gait.residual, "newton_iterations": gait.iterations,
            "max_abs_eigenvalue": float(np.abs(gait.eigenvalues).max()),
            "eigenvalues_abs": sorted(np.abs(gait.eigenvalues).tolist(), reverse=True),
-           "orbitally_stable": bool(np.abs(gait.eigenvalues).max() < 1.0), "fixed_point": gait.z.tolist()}
+           "orbitally_stable": bool(np.abs(gait.eigenvalues).max() < 1.0), "fixed_point": gait.z.tolist(),
+           "failed_continuations": "; ".join(gait.attempts)}
     step = gait.step
     if step is None:
         return row
     s = step.samples
     length = step.com_displacement_m
+    if np.min(s.min_free_shaped_eigenvalue) <= 0:
+        log.warning("kappa=%g mu=%g: the shaped inertia M4~ is not positive definite along the gait (smallest "
+                    "eigenvalue %.3g kg m^2)", gait.shaping.kappa, gait.shaping.mu,
+                    np.min(s.min_free_shaped_eigenvalue))
     row.update({"step_period_s": step.period_s, "step_length_m": length, "step_velocity_mps": length / step.period_s,
                 **{f"{name}_phase_s": duration for name, duration in step.phase_durations_s.items()},
                 "min_normal_force_N": float(np.min(s.normal_force)),
@@ -183,6 +209,7 @@ def summary_row(gait: Gait, walker: Walker, strategy: str) -> dict:
                 "min_free_shaped_eigenvalue": float(np.min(s.min_free_shaped_eigenvalue)),
                 "shaped_inertia_positive_definite": bool(np.min(s.min_free_shaped_eigenvalue) > 0),
                 "trailing_toe_lift_mps": trailing_toe_lift(walker, step.end),
+                "min_midswing_clearance_m": midswing_clearance(walker, step),
                 "max_printed_law_deviation_Nm": float(np.abs(np.asarray(s.printed_law_exo) - np.asarray(s.exo)).max()),
                 "max_pe_law_deviation_Nm": pe_law_deviation(walker, step, gait.shaping.mu) if gait.shaping.kappa == 1.0
                 else np.nan})
@@ -194,6 +221,19 @@ def trailing_toe_lift(walker: Walker, state: np.ndarray) -> float:
     q, qd = state[:N_Q], state[N_Q:]
     velocity = walker.biped.point_jacobian(q, "swing_toe", "heel") @ qd
     return float(walker.biped.params.ground_normal @ velocity)
+
+
+def midswing_clearance(walker: Walker, step: StepResult, window=(0.2, 0.8)) -> float:
+    """Lowest height of the swing heel and toe above the slope between 20 % and 80 % of the step
+    (the model has no swing-foot contact before heel strike; negative = the foot passes below ground)."""
+    charts = {"heel": "heel", "flat": "heel", "toe": "toe"}
+    t = np.asarray(step.samples.t)
+    heights = []
+    for ti, q, phase in zip(t, step.samples.q, step.samples.phase):
+        if window[0] * step.period_s <= ti <= window[1] * step.period_s:
+            pts = walker.biped.points(q, charts[phase])
+            heights += [walker.biped.height(pts[name], q[:2]) for name in ("swing_heel", "swing_toe")]
+    return float(min(heights))
 
 
 def pe_law_deviation(walker: Walker, step: StepResult, mu: float) -> float:

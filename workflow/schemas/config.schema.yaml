@@ -561,7 +561,7 @@ properties:
           qd: [0.0, 0.0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144]
       cases:
         type: array
-        description: Shaping cases (Table 3's rows); kappa scales the limb inertias (eq. 42), mu gravity in the
+        description: Shaping cases (Table 3's rows, then the two total-energy cases of Figure 15); kappa scales the limb inertias (eq. 42), mu gravity in the
           actuated rows (eq. 43).
         unit: '-'
         minItems: 1
@@ -591,6 +591,8 @@ properties:
         - {strategy: KE, kappa: 0.0, mu: 1.0}
         - {strategy: total, kappa: 1.2, mu: 1.2}
         - {strategy: total, kappa: 0.85, mu: 0.85}
+        - {strategy: total, kappa: 1.2, mu: 1.1}
+        - {strategy: total, kappa: 0.0, mu: 0.9}
       simulation:
         type: object
         description: Integration of each step (scipy DOP853 with event location).
@@ -641,7 +643,7 @@ properties:
           seed_steps:
             type: integer
             minimum: 0
-            description: Forward steps before Newton, and at every continuation substep.
+            description: Forward steps from the seed state before the first Newton solve.
             unit: steps
             default: 6
           tolerance:
@@ -665,6 +667,41 @@ properties:
           continuation_step:
             type: number
             exclusiveMinimum: 0
-            description: Largest change of |kappa| + |mu| between continuation substeps from one case to the next.
+            description: Largest change of |kappa| + |mu| between the Newton-solved continuation substeps from one case
+              to the next.
             unit: '-'
             default: 0.1
+  pe_shaping:
+    type: object
+    description: PE shaping on the unilateral knee-ankle exoskeleton (paper 002 eq. 47, Table 5; stage pe_shaping).
+    unit: '-'
+    default: {}
+    additionalProperties: false
+    properties:
+      heel_length_m:
+        type: number
+        exclusiveMinimum: 0
+        description: Heel-to-ankle height of the Table 5 foot (not given in paper 002; Table 2's value assumed).
+        unit: m
+        default: 0.07
+      settings:
+        type: array
+        description: Body-weight-support settings of the experiments (fractions; negative = added weight), mu = 1 - BWS.
+        unit: '-'
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, stance_bws, swing_bws]
+          properties:
+            name:
+              type: string
+            stance_bws:
+              type: number
+              exclusiveMaximum: 1
+            swing_bws:
+              type: number
+              exclusiveMaximum: 1
+        default:
+        - {name: positive BWS, stance_bws: 0.1, swing_bws: 0.2}
+        - {name: negative BWS, stance_bws: -0.05, swing_bws: -0.1}
