@@ -151,3 +151,21 @@ def test_relabelling_keeps_every_point_and_velocity(model):
         np.testing.assert_allclose(new_vcom, old_vcom, atol=1e-12)
         assert model.energy(new_q, new_qd, "heel") == pytest.approx(
             model.energy(q, qd, "toe") - model.params.total_mass * 9.81 * shift[1], rel=1e-12)
+
+
+def test_contact_multipliers_are_eq_13(model, impedance):
+    """lambda = W (Adot qd - A M^-1 C qd - A M^-1 N) + W A M^-1 tau with W = (A M^-1 A')^-1 and
+    Adot = 0 (paper 002 eq. 13), against the multipliers of the simulated constrained dynamics."""
+    walker = walking.Walker(model, impedance, Shaping(1.2, 0.9))
+    for phase in walking.PHASES:
+        for q, qd in random_states(3):
+            qd[:phase.n_constraints] = 0.0
+            ev = walker.evaluate(q, qd, phase)
+            mass = model.mass_matrix(q, phase.chart)
+            a = np.eye(8)[:phase.n_constraints]
+            m_inv = np.linalg.inv(mass)
+            w = np.linalg.inv(a @ m_inv @ a.T)
+            tau = B @ (ev["human"] + ev["exo"])
+            expected = w @ (-a @ m_inv @ model.bias(q, qd, phase.chart)) + w @ a @ m_inv @ tau
+            np.testing.assert_allclose(ev["multipliers"], expected, rtol=1e-7, atol=1e-6)
+            assert np.abs(ev["xdot"][8:8 + phase.n_constraints]).max() == 0.0  # A qdd = 0
