@@ -23,6 +23,7 @@ shaping:
   cases:
   - {strategy: passive, kappa: 1.0, mu: 1.0}
   - {strategy: PE, kappa: 1.0, mu: 0.9}
+  - {strategy: KE, kappa: 1.2, mu: 1.0}
   simulation:
     rtol: 1.0e-08
     atol: 1.0e-08
