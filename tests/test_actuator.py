@@ -136,6 +136,16 @@ def test_dh_limits_eqs_9_12_13_by_hand(joints, lla):
     np.testing.assert_allclose(knee.limits(lla, th, thd, tau), expected, rtol=1e-12)
 
 
+def test_two_sided_usage_is_the_same_set_as_the_six_limits(joints, lla):
+    """The NLP imposes |usage| <= 1 (three two-sided rows); the check and the figures use the six
+    one-sided limits of eqs. 9, 12, 13: the largest violation is the same at any state."""
+    rng = np.random.default_rng(1)
+    for joint in joints.values():
+        for th, thd, tau in zip(rng.uniform(-1.5, 1.5, 50), rng.uniform(-6, 6, 50), rng.uniform(-150, 150, 50)):
+            usage = np.abs(joint.usage(lla, th, thd, tau))
+            assert usage.max() - 1 == pytest.approx(max(joint.limits(lla, th, thd, tau)), abs=1e-12)
+
+
 def test_torque_and_velocity_bounds_are_where_limits_become_active(joints, lla, built):
     bounds = built[2].set_index("dh_joint")
     for i, joint in joints.items():

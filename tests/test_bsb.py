@@ -210,9 +210,41 @@ def test_margins_move_every_inequality_inside_its_limit(parts, planar_chain):
     margins = bsb.Margins(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0, length_m=1e-3)
     tight = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
                            margins=margins)
-    n_act = 6 * 6
-    np.testing.assert_allclose(tight.ubg_point[:n_act], -0.01)
+    n_act = 6 * 3  # speed, load and their sum per joint, each in [-1, 1]
+    np.testing.assert_allclose(tight.ubg_point[:n_act], 0.99)
+    np.testing.assert_allclose(tight.lbg_point[:n_act], -0.99)
     np.testing.assert_allclose(tight.ubg_point[n_act:n_act + 5] * problem.weight, [-1, -1, -1, -1, -1])
     np.testing.assert_allclose(tight.lbg_point[n_act + 5:], 1e-3)
-    np.testing.assert_allclose(problem.ubg_point[:n_act + 5], 0.0)
+    np.testing.assert_allclose(problem.ubg_point[:n_act], 1.0)
+    np.testing.assert_allclose(problem.ubg_point[n_act:n_act + 5], 0.0)
     assert bsb.Margins.of(TOLERANCES, 0.5).force_N == 0.5
+
+
+@pytest.mark.parametrize("mode", ["single", "double"])
+def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, mode):
+    """The pipeline's NLP (compiled point derivatives, A' blockdiag(H_k) A) against the same NLP
+    differentiated by CasADi (expanded to SX): constraints, Jacobian and Hessian of the Lagrangian
+    at random points, multipliers and both directions."""
+    geometry, problem, _, _ = parts
+    contact = ws.ContactKinematics(planar_chain, geometry, mode)
+    built = {assembly: bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits,
+                                      SMALL, assembly=assembly) for assembly in ("compiled", "expanded")}
+    rng = np.random.default_rng(3)
+    compiled, reference = built["compiled"], built["expanded"]
+    for direction in (1.0, -1.0):
+        x = rng.uniform(compiled.lbx, compiled.ubx) if mode == "single" else np.r_[
+            rng.uniform(compiled.lbx[: 4 * SMALL.n_control], compiled.ubx[: 4 * SMALL.n_control]),
+            rng.normal(0, 300, 3 * SMALL.n_control)]
+        p, lam_f, lam_g = np.r_[0.05, 0.97, direction], rng.normal(), rng.normal(size=len(compiled.lbg))
+        values = {}
+        for name, nlp in built.items():
+            jac = nlp.solver.get_function("nlp_jac_g")(x, p)
+            hess = nlp.solver.get_function("nlp_hess_l")(x, p, lam_f, lam_g)
+            values[name] = [np.asarray(jac[0]).ravel(), np.asarray(jac[1].full()), np.triu(hess.full())]
+        for ours, theirs in zip(values["compiled"], values["expanded"]):
+            assert np.all(np.isfinite(theirs))
+            np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max())
+    for name in ("nlp_jac_g", "nlp_hess_l"):  # the same sparse structure: nothing densified
+        function = [nlp.solver.get_function(name) for nlp in (compiled, reference)]
+        nnz = [f.sparsity_out(f.n_out() - 1).nnz() for f in function]
+        assert nnz[0] == nnz[1]

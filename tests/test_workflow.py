@@ -276,10 +276,9 @@ def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
     cmd = [SNAKEMAKE, "--cores", "2", "--configfile", "config/smoke.yaml"]
     run = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True)
-    deadline = time.monotonic() + 600
-    while not (workdir / "logs" / "bsb_single_forward.log").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(5.0)
+    deadline, log = time.monotonic() + 600, workdir / "logs" / "bsb_single_forward.log"
+    while not (log.exists() and " x=" in log.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.02)  # the first point solved: the job is mid-stage (the smoke job takes seconds)
     os.killpg(run.pid, signal.SIGKILL)
     run.wait()
     assert not (workdir / "results" / "bsb" / "MANIFEST.single_forward.sha256").exists()  # killed mid-stage

@@ -61,12 +61,18 @@ class LLA:
     def ratio(self, theta_a):
         return gear_ratio(theta_a, self.coeffs)
 
+    def usage(self, theta_a, theta_a_dot, tau_a):
+        """Eqs. 1-3 as three quantities each within [-1, 1]: motor speed / no-load speed (1), motor
+        torque / stall torque (2) and their sum (3, quadrants I/III)."""
+        r = self.ratio(theta_a)
+        speed = theta_a_dot * r / self.omega_max
+        load = tau_a / (self.torque_max * r)
+        return [speed, load, speed + load]
+
     def limits(self, theta_a, theta_a_dot, tau_a):
         """Eqs. 1-3 as six normalized constraints g <= 0: velocity (1), torque (2), quadrants I/III (3)."""
-        r = self.ratio(theta_a)
-        speed = theta_a_dot * r / self.omega_max  # motor speed / no-load speed
-        load = tau_a / (self.torque_max * r)  # motor torque / stall torque
-        return [speed - 1, -speed - 1, load - 1, -load - 1, speed + load - 1, -speed - load - 1]
+        speed, load, both = self.usage(theta_a, theta_a_dot, tau_a)
+        return [speed - 1, -speed - 1, load - 1, -load - 1, both - 1, -both - 1]
 
     def hexagon(self, theta_a) -> np.ndarray:
         """The six vertices (tau_A, theta_A_dot) of the feasible region at theta_A, counterclockwise."""
@@ -111,8 +117,14 @@ class DHJoint:
 
     def limits(self, lla: LLA, theta, theta_dot, tau):
         """Eqs. 9, 12, 13 as six normalized constraints g <= 0 in DH joint space."""
-        return lla.limits(self.to_actuator(theta), self.to_actuator_rate(theta_dot),
-                          self.actuator_torque(tau, theta))
+        return lla.limits(*self._actuator_state(theta, theta_dot, tau))
+
+    def usage(self, lla: LLA, theta, theta_dot, tau):
+        """Eqs. 9, 12, 13 as three quantities within [-1, 1] (LLA.usage) in DH joint space."""
+        return lla.usage(*self._actuator_state(theta, theta_dot, tau))
+
+    def _actuator_state(self, theta, theta_dot, tau):
+        return self.to_actuator(theta), self.to_actuator_rate(theta_dot), self.actuator_torque(tau, theta)
 
     def torque_bounds(self, lla: LLA, theta):
         """Eq. 12 solved for tau_i: [sign tau_H - T R, sign tau_H + T R] (velocity-independent part)."""

@@ -3,11 +3,11 @@ by the pipeline's method, with wall times, time per NLP, iterations, balanced po
 largest difference in v_extreme.
 
 baseline: the same formulation and mesh, one cold static start per point, no warm start, the NLP
-          in CasADi MX (not expanded to SX), no per-solve time limit, one process: what a
-          researcher would first write.
-method:   the pipeline's: SX NLP built once per mode, continuation sweeps both ways with
-          multiplier warm starts plus the static start, the four (mode, direction) sweeps on
-          two worker processes.
+          in CasADi MX with CasADi's automatic derivatives (no code generation), no per-solve time
+          limit, one process: what a researcher would first write.
+method:   the pipeline's: NLP built once per mode with compiled point derivatives
+          (BSBProblem assembly 'compiled'), continuation sweeps both ways with multiplier warm
+          starts plus the static start, the four (mode, direction) sweeps on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K]
 """
@@ -34,8 +34,8 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     setup = bsb.Setup.from_config(loaded, config)
     start = time.perf_counter()
-    options = {"expand": method} if method else {"expand": False, "ipopt.max_wall_time": 1e6}
-    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), **options)
+    assembly, options = ("compiled", {}) if method else ("plain", {"ipopt.max_wall_time": 1e6})
+    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), assembly, **options)
     build_s = time.perf_counter() - start
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
     points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"])

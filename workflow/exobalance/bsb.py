@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import BSpline
 
+from . import codegen
 from .actuator import LLA, DHJoint
 from .bsb_check import check
 from .chain import PlanarChain
@@ -133,14 +134,24 @@ class BSBProblem:
     """The NLP of one contact mode and mesh, built once; grid point and direction are parameters.
     The splines are over the mode's independent coordinates u: the six DH angles in single contact,
     (theta_2..4, heel-up pitch) in double contact, where `closed_chain` gives the rest.
+    At collocation point k the constraints depend on z_k = (u, u', u'', trailing wrench) = A_k x
+    only, linear in the control points x.
+    assembly: how the derivatives IPOPT needs are made:
+      'compiled'  C code for the point constraints, their Jacobian and the Hessian of lambda' g in
+                  z (small: 15-21 variables), assembled as A' blockdiag(H_k) A (the pipeline's);
+      'expanded'  CasADi's automatic derivatives of the NLP expanded to SX (the reference);
+      'plain'     CasADi's automatic derivatives of the MX NLP (the benchmark's baseline).
     A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers."""
 
+    ASSEMBLIES = ("compiled", "expanded", "plain")
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "monotone"}
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
-                 margins=None):
+                 margins=None, assembly: str = "compiled"):
+        if assembly not in self.ASSEMBLIES:
+            raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
         self.margins = margins or Margins()
@@ -150,36 +161,96 @@ class BSBProblem:
         n, times = mesh.n_control, mesh.collocation_times()
         self.n_u, self.n_wrench = (4, 3) if self.double else (6, 0)
         self.n_x = n * (self.n_u + self.n_wrench)
-        x = ca.MX.sym("x", self.n_x)
-        p = ca.MX.sym("p", 3)  # COM X, COM Y at t = 0; direction
-        control = ca.reshape(x[: self.n_u * n], n, self.n_u)
-        B = [ca.DM(mesh.basis(times, k)) for k in range(3)]
-        U, Ud, Udd = ((b @ control).T for b in B)  # n_u x M
-        W = (B[0] @ ca.reshape(x[self.n_u * n:], n, 3)).T if self.double else ca.DM.zeros(3, len(times))
-        point, self.lbg_point, self.ubg_point = self._point_constraints()
-        g_points = point.map(len(times))(U, Ud, Udd, W)
-        q0, qd0, _ = self.lift(U[:, 0], Ud[:, 0], Udd[:, 0])
-        end = ca.vertcat(Ud[:, -1], Udd[:, -1])  # at rest at t_f: zero rates of u, hence of q
-        g = ca.vertcat(chain.com(q0) - p[:2], end, ca.vec(g_points))
-        n_end = 2 + 2 * self.n_u
-        self.lbg = np.r_[np.zeros(n_end), np.tile(self.lbg_point, len(times))]
-        self.ubg = np.r_[np.zeros(n_end), np.tile(self.ubg_point, len(times))]
-        objective = -p[2] * chain.com_velocity(q0, qd0)[0]
+        self.n_z = 3 * self.n_u + self.n_wrench
+        self.collocation = self._collocation_matrix(times)
+        self.point, self.lbg_point, self.ubg_point = self._point_constraints()
+        self.boundary = self._boundary()
+        n_boundary = self.boundary.numel_out(1)
+        self.lbg = np.r_[np.zeros(n_boundary), np.tile(self.lbg_point, len(times))]
+        self.ubg = np.r_[np.zeros(n_boundary), np.tile(self.ubg_point, len(times))]
         # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
         # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    **(ipopt_options or {})}
-        nlp = ca.Function("nlp", [x, p], [objective, g], ["x", "p"], ["f", "g"])
-        if options.pop("expand", True):
-            nlp = nlp.expand()  # once, shared by both solvers
-        self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, options)
-        self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp, {**options, **self.WARM})
+        nlp, derivatives = self._assemble(assembly)
+        self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
+        self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
+                                     {**options, **self.WARM, **derivatives})
         lower, upper = chain.params.lower, chain.params.upper
         if self.double:  # the convex hull keeps u within its bounds between the points too
             lower, upper = np.r_[lower[:3], 0.0], np.r_[upper[:3], geometry.max_heel_up]
         self.lbx = np.r_[np.repeat(lower, n), np.full(n * self.n_wrench, -np.inf)]
         self.ubx = np.r_[np.repeat(upper, n), np.full(n * self.n_wrench, np.inf)]
+
+    def _collocation_matrix(self, times) -> ca.DM:
+        """A (n_z len(times) x n_x, sparse): z_k = A[k n_z:(k + 1) n_z] x. The control points are
+        stored coordinate by coordinate (x = vec of the n_control x n_u matrix, then the wrench's)."""
+        B = [self.mesh.basis(times, k) for k in range(3)]
+        blocks = [np.kron(np.eye(self.n_u), b[:, None, :]) for b in B]  # len(times) x n_u x n_u n
+        rows = np.concatenate(blocks, axis=1)
+        if self.double:
+            wrench = np.kron(np.eye(3), B[0][:, None, :])
+            rows = np.concatenate([np.pad(rows, ((0, 0), (0, 0), (0, 3 * B[0].shape[1]))),
+                                   np.pad(wrench, ((0, 0), (0, 0), (rows.shape[2], 0)))], axis=1)
+        return ca.DM(ca.sparsify(ca.DM(rows.reshape(-1, self.n_x))))
+
+    def _split(self, z):
+        """(u, u', u'', trailing wrench) of a point's z (the wrench is zero in single contact)."""
+        n_u = self.n_u
+        w = z[3 * n_u:] if self.double else ca.DM.zeros(3)
+        return z[:n_u], z[n_u:2 * n_u], z[2 * n_u:3 * n_u], w
+
+    def _boundary(self) -> ca.Function:
+        """(x, p) -> (objective, boundary constraints): -d * COM X velocity at t = 0, and COM(q(0))
+        = r* and rest at t_f (zero rates of u, hence of q), all = 0."""
+        x, p = ca.SX.sym("x", self.n_x), ca.SX.sym("p", 3)  # p: COM X, COM Y at t = 0; direction
+        A, n_z = self.collocation, self.n_z
+        u0, ud0, udd0, _ = self._split(A[:n_z, :] @ x)
+        _, ud_end, udd_end, _ = self._split(A[-n_z:, :] @ x)
+        q0, qd0, _ = self.lift(u0, ud0, udd0)
+        objective = -p[2] * self.chain.com_velocity(q0, qd0)[0]
+        g = ca.vertcat(self.chain.com(q0) - p[:2], ud_end, udd_end)
+        return ca.Function("boundary", [x, p], [objective, g])
+
+    def _assemble(self, assembly: str):
+        """The NLP (x, p) -> (f, g) and the nlpsol options with its derivatives."""
+        x, p = ca.MX.sym("x", self.n_x), ca.MX.sym("p", 3)
+        n_points = self.collocation.shape[0] // self.n_z
+        Z = ca.reshape(self.collocation @ x, self.n_z, n_points)
+        objective, g_boundary = self.boundary(x, p)
+        point = self.point
+        if assembly == "compiled":
+            point, jacobian, hessian = self._compiled_point_functions()
+        nlp = ca.Function("nlp", [x, p], [objective, ca.vertcat(g_boundary, ca.vec(point.map(n_points)(Z)))],
+                          ["x", "p"], ["f", "g"])
+        if assembly != "compiled":
+            return (nlp.expand() if assembly == "expanded" else nlp), {}
+        A, n_z, n_b = self.collocation, self.n_z, g_boundary.shape[0]
+        jac_points = ca.diagcat(*ca.horzsplit(jacobian.map(n_points)(Z), n_z)) @ A
+        g = nlp(x, p)[1]
+        jac_g = ca.Function("jac_g", [x, p], [g, ca.vertcat(ca.jacobian(g_boundary, x), jac_points)],
+                            ["x", "p"], ["g", "jac_g_x"])
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.numel_out(1))
+        multipliers = ca.reshape(lam_g[n_b:], len(self.lbg_point), n_points)
+        hess_points = A.T @ ca.diagcat(*ca.horzsplit(hessian.map(n_points)(Z, multipliers), n_z)) @ A
+        lagrangian = lam_f * objective + ca.dot(lam_g[:n_b], g_boundary)
+        hess_boundary = ca.hessian(lagrangian, x)[0]
+        hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess_points + hess_boundary)],
+                               ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+        # nlp_grad (for lam_p) would differentiate g again, through the compiled function: it has no derivatives
+        return nlp, {"jac_g": jac_g, "hess_lag": hess_lag, "no_nlp_grad": True,
+                             "calc_lam_p": False}
+
+    def _compiled_point_functions(self):
+        """The point constraints g(z), their Jacobian and the Hessian of lambda' g, compiled."""
+        z, lam = ca.SX.sym("z", self.n_z), ca.SX.sym("lam", len(self.lbg_point))
+        g = self.point(z)
+        name = f"bsb_{self.contact.mode}"
+        functions = [ca.Function(f"{name}_g", [z], [g]), ca.Function(f"{name}_jac", [z], [ca.jacobian(g, z)]),
+                     ca.Function(f"{name}_hess", [z, lam], [ca.hessian(ca.dot(lam, g), z)[0]])]
+        compiled = codegen.compile_functions(functions, name)
+        return [compiled[f.name()] for f in functions]
 
     def _lift(self) -> ca.Function:
         """(u, u', u'') -> (q, q', q''): identity in single contact, the closed chain in double."""
@@ -193,12 +264,11 @@ class BSBProblem:
         return ca.Function("lift", [u, ud, udd], [q, qd, qdd])
 
     def _point_constraints(self):
-        """g(u, u', u'', w) at one collocation point, with its bounds: actuator limits (<= 0),
-        leading foot unilateral / friction / COP, body heights, and in double contact the limits
-        of the dependent left leg joints and the trailing wrench's. Forces are scaled by the weight."""
-        n_u = 4 if self.double else 6
-        u, ud, udd = ca.SX.sym("u", n_u), ca.SX.sym("ud", n_u), ca.SX.sym("udd", n_u)
-        w = ca.SX.sym("w", 3)  # trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
+        """g(z) at one collocation point, with its bounds: actuator limits, leading foot unilateral /
+        friction / COP, body heights, and in double contact the limits of the dependent left leg
+        joints and the trailing wrench's. Forces are scaled by the weight."""
+        z = ca.SX.sym("z", self.n_z)
+        u, ud, udd, w = self._split(z)  # w: trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
         q, qd, qdd = self.lift(u, ud, udd)
         g, lo, hi = [], [], []
 
@@ -212,8 +282,9 @@ class BSBProblem:
         wrench_upper = -np.r_[[m.force_N] * 3, [m.moment_Nm] * 2] / self.weight
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
-        add(ca.vertcat(*[ca.vertcat(*j.limits(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
-            -np.inf, -m.actuator_fraction)
+        # two-sided rows (-1 <= usage <= 1): half the rows of the six one-sided limits, the same set
+        add(ca.vertcat(*[ca.vertcat(*j.usage(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
+            -1 + m.actuator_fraction, 1 - m.actuator_fraction)
         add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf,
             wrench_upper)
         # body points above the ground; the trailing heel and metatarsal rows only in single contact
@@ -223,7 +294,7 @@ class BSBProblem:
             add(q[3:], self.chain.params.lower[3:] + m.angle_rad, self.chain.params.upper[3:] - m.angle_rad)
             # the moment about the metatarsal point of a ground force with its COP on the toe patch
             add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, wrench_upper)
-        function = ca.Function("point_constraints", [u, ud, udd, w], [ca.vertcat(*g)])
+        function = ca.Function("point_constraints", [z], [ca.vertcat(*g)])
         return function, np.array(lo), np.array(hi)
 
     def _foot_wrench(self, fx, fy, moment, cop_min, cop_max):
@@ -307,7 +378,7 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
             best = result
     record = {"starts": len(starts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
-              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}" for a in attempts)}
+              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)}
     if best is not None:
         return {**record, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
                 "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
@@ -435,10 +506,10 @@ class Setup:
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
                    Margins.of(tolerances, bsb["constraint_margin"]))
 
-    def problem(self, mode: str, mesh: Mesh, **ipopt_options) -> BSBProblem:
+    def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", **ipopt_options) -> BSBProblem:
         contact = ContactKinematics(self.chain, self.geometry, mode)
         return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
-                          {**self.ipopt_options, **ipopt_options}, self.margins)
+                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly)
 
     def sweep(self, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
         """sweep_row with this run's check settings: the results and their result_rows table."""

@@ -511,8 +511,11 @@ properties:
             - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 2.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
             - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 3.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 4.0, intervals: 20, points_per_interval: 8, grading: 2.5}
           relative_change:
             type: number
             exclusiveMinimum: 0
