@@ -72,6 +72,7 @@ bsb:
   points_per_interval: 8
   grading: 2.5
   constraint_margin: 1.0
+  retry_constraint_margin: 3.0
   check_points_per_interval: 40
   tolerances:
     actuator_fraction: 0.01

@@ -127,6 +127,32 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
         assert np.isnan(result["v_extreme_mps"])
 
 
+def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, planar_chain):
+    """The coarse mesh's optimum at X = 0.04 m fails the check between the points (21 times the
+    tolerance); with retry margins (here 15 tolerances: the coarse mesh needs large ones) the same
+    NLP is solved once more from it inside tighter bounds, recorded as start 'retry', and that
+    solution passes the check."""
+    geometry, problem, pin_model, contact = parts
+    point = np.array([0.04, 0.98])
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+                              retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
+    lower, upper = retrying.retry_bounds
+    n_boundary = len(retrying.lbg) - len(SMALL.collocation_times()) * len(retrying.lbg_point)
+    finite = np.isfinite(upper[n_boundary:])
+    assert np.all(upper[n_boundary:][finite] < retrying.ubg[n_boundary:][finite])  # tighter everywhere
+    assert np.all(lower[n_boundary:] >= retrying.lbg[n_boundary:])
+    plain = bsb.solve_point(problem, pin_model, point, -1.0, start, TOLERANCES, 10)
+    assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 10
+    assert "retry" not in plain["return_statuses"]
+    result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
+    assert result["return_statuses"].startswith(plain["return_statuses"] + ";retry:Solve_Succeeded")
+    assert result["starts"] == 2 and result["status"] == "balanced" and result["best_start"] == "retry"
+    assert result["check"]["max_violation"] <= 1.0
+    # a balanced retry is a smaller boundary than the rejected optimum (tighter bounds)
+    assert -result["v_extreme_mps"] <= -plain["check"]["v_check_mps"] + 1e-6
+
+
 def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_foot(parts, planar_chain, params):
     """The double contact NLP's configuration map against workspace.close_double_loop (numpy) and
     Pinocchio's frame placement of the trailing metatarsal point."""

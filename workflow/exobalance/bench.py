@@ -2,19 +2,24 @@
 by the pipeline's method, with wall times, time per NLP, iterations, balanced points and the
 largest difference in v_extreme.
 
-baseline: the same formulation and mesh, one cold static start per point, no warm start, the NLP
-          in CasADi MX with CasADi's automatic derivatives (no code generation), no per-solve time
-          limit, one process: what a researcher would first write.
+baseline: the same formulation and mesh, one cold static start per point, no warm start, no
+          retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code generation), no
+          per-solve time limit, one process: what a researcher would first write.
 method:   the pipeline's: NLP built once per mode with compiled point derivatives
           (BSBProblem assembly 'compiled'), continuation sweeps both ways with multiplier warm
-          starts plus the static start, the four (mode, direction) sweeps on two worker processes.
+          starts plus the static start, a retry with larger margins for optima that fail the
+          check, the four (mode, direction) sweeps on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
-    python -m exobalance.bench [--config config/config.yaml] [--stride K]
+    python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
+Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
+with both present, comparison.parquet there has one row per point and direction, and the points
+where the method's envelope is smaller than the baseline's are printed.
 """
 from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import dataclasses
 import multiprocessing
 import time
 from pathlib import Path
@@ -23,8 +28,9 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from . import bsb, tables
+from . import bsb, provenance, tables
 
+RUNS = {"method": 2, "baseline": 1}  # run name: worker processes
 SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
 
 
@@ -33,6 +39,8 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     config, mode, direction, method, stride, root = task
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     setup = bsb.Setup.from_config(loaded, config)
+    if not method:
+        setup = dataclasses.replace(setup, retry_margins=None)
     start = time.perf_counter()
     assembly, options = ("compiled", {}) if method else ("plain", {"ipopt.max_wall_time": 1e6})
     problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), assembly, **options)
@@ -66,36 +74,65 @@ def report(name: str, result: dict) -> str:
             f"iterations {int(rows['iterations'].sum())} | balanced {int((rows['status'] == 'balanced').sum())}")
 
 
-def compare(baseline: pd.DataFrame, method: pd.DataFrame) -> str:
-    """Largest |v difference| where both are balanced, and whether the method's envelope is equal
-    or larger everywhere (balanced wherever the baseline is, with d * v at least as large)."""
+def compare(baseline: pd.DataFrame, method: pd.DataFrame) -> pd.DataFrame:
+    """One row per point and direction of both runs: statuses, v_extreme, gain = d * (v_method -
+    v_baseline), and `method_worse` where the baseline is balanced and the method is not or has
+    a smaller d * v."""
     key = ["mode", "direction", "com_x_m", "com_y_m"]
-    both = baseline.merge(method, on=key, suffixes=("_base", "_method"))
+    columns = key + ["status", "v_extreme_mps", "best_start", "iterations", "solve_s", "return_statuses"]
+    both = baseline[columns].merge(method[columns], on=key, suffixes=("_baseline", "_method"))
     sign = np.where(both["direction"] == "forward", 1.0, -1.0)
-    solved = (both["status_base"] == "balanced") & (both["status_method"] == "balanced")
-    gain = sign * (both["v_extreme_mps_method"] - both["v_extreme_mps_base"])
-    lost = (both["status_base"] == "balanced") & (both["status_method"] != "balanced")
-    smaller = solved & (gain < -1e-6)
-    return (f"largest |v_method - v_baseline| {np.abs(gain[solved]).max() if solved.any() else np.nan:.4f} m/s "
-            f"over {int(solved.sum())} points; method envelope smaller at {int(smaller.sum())} points, "
-            f"not balanced where the baseline is at {int(lost.sum())} points")
+    both["gain_mps"] = sign * (both["v_extreme_mps_method"] - both["v_extreme_mps_baseline"])
+    base_balanced = both["status_baseline"] == "balanced"
+    lost = base_balanced & (both["status_method"] != "balanced")
+    both["method_worse"] = lost | (base_balanced & (both["gain_mps"] < -1e-6))
+    return both
+
+
+def summary(comparison: pd.DataFrame) -> str:
+    solved = comparison["gain_mps"].notna()
+    smaller = comparison["method_worse"] & solved
+    lost = comparison["method_worse"] & ~solved
+    largest = comparison["gain_mps"][solved].abs().max() if solved.any() else np.nan
+    return (f"largest |v_method - v_baseline| {largest:.4f} m/s over {int(solved.sum())} points; method envelope "
+            f"smaller at {int(smaller.sum())} points, not balanced where the baseline is at {int(lost.sum())} points")
+
+
+def save(rows: pd.DataFrame, path: Path, info: dict) -> None:
+    provenance.write_table(rows, path, {"stage": "bench", "dependencies": provenance.dependency_versions(), **info})
+    provenance.write_manifest(path.parent / f"MANIFEST.{path.stem}.sha256", [path])
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--config", default="config/config.yaml")
     parser.add_argument("--stride", type=int, default=1, help="every K-th grid point only (a quicker look)")
-    parser.add_argument("--skip-baseline", action="store_true")
+    parser.add_argument("--run", nargs="+", choices=RUNS, default=list(RUNS), help="which runs (default both)")
+    parser.add_argument("--out", default="results/bench", help="folder for the rows (stride<K>/<run>.parquet)")
     args = parser.parse_args(argv)
-    root = Path.cwd()
+    root, out = Path.cwd(), Path(args.out) / f"stride{args.stride}"
     config = yaml.safe_load(Path(args.config).read_text())
     print(f"BSB benchmark: {bsb.mesh_from_config(config['bsb']).label()}, grid stride {args.stride}", flush=True)
-    method = run(config, True, args.stride, root, workers=2)
-    print(report("method", method), flush=True)
-    if not args.skip_baseline:
-        baseline = run(config, False, args.stride, root, workers=1)
-        print(report("baseline", baseline), flush=True)
-        print(f"speed-up {baseline['wall_s'] / method['wall_s']:.2f}x; " + compare(baseline["rows"], method["rows"]))
+    for name in args.run:
+        result = run(config, name == "method", args.stride, root, workers=RUNS[name])
+        print(report(name, result), flush=True)
+        save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
+                                                      "build_s": result["build_s"], "config": config})
+    if all((out / f"{name}.parquet").is_file() for name in RUNS):
+        runs = {name: pd.read_parquet(out / f"{name}.parquet") for name in RUNS}
+        info = {name: provenance.read_provenance(out / f"{name}.parquet") for name in RUNS}
+        if info["method"]["config"] != info["baseline"]["config"]:
+            print(f"not compared: {out}'s method and baseline rows come from different configs; rerun both")
+            return
+        walls = {name: info[name]["wall_s"] for name in RUNS}
+        comparison = compare(runs["baseline"], runs["method"])
+        save(comparison, out / "comparison.parquet", {"stride": args.stride})
+        print(f"speed-up {walls['baseline'] / walls['method']:.2f}x; " + summary(comparison))
+        worse = comparison[comparison["method_worse"]]
+        if len(worse):
+            print("where the method's envelope is smaller:")
+            print(worse[["mode", "direction", "com_x_m", "status_baseline", "v_extreme_mps_baseline", "status_method",
+                         "v_extreme_mps_method", "gain_mps"]].to_string(index=False))
 
 
 if __name__ == "__main__":

@@ -149,7 +149,7 @@ class BSBProblem:
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
-                 margins=None, assembly: str = "compiled"):
+                 margins=None, assembly: str = "compiled", retry_margins=None):
         if assembly not in self.ASSEMBLIES:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
@@ -163,11 +163,12 @@ class BSBProblem:
         self.n_x = n * (self.n_u + self.n_wrench)
         self.n_z = 3 * self.n_u + self.n_wrench
         self.collocation = self._collocation_matrix(times)
-        self.point, self.lbg_point, self.ubg_point = self._point_constraints()
+        self.point, self.lbg_point, self.ubg_point = self._point_constraints(self.margins)
         self.boundary = self._boundary()
-        n_boundary = self.boundary.numel_out(1)
-        self.lbg = np.r_[np.zeros(n_boundary), np.tile(self.lbg_point, len(times))]
-        self.ubg = np.r_[np.zeros(n_boundary), np.tile(self.ubg_point, len(times))]
+        self.lbg, self.ubg = self._bounds(self.lbg_point, self.ubg_point)
+        # the bounds of a retry with larger margins (the same NLP: only the bounds differ)
+        self.retry_margins = retry_margins
+        self.retry_bounds = self._bounds(*self._point_constraints(retry_margins)[1:]) if retry_margins else None
         # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
         # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
@@ -182,6 +183,12 @@ class BSBProblem:
             lower, upper = np.r_[lower[:3], 0.0], np.r_[upper[:3], geometry.max_heel_up]
         self.lbx = np.r_[np.repeat(lower, n), np.full(n * self.n_wrench, -np.inf)]
         self.ubx = np.r_[np.repeat(upper, n), np.full(n * self.n_wrench, np.inf)]
+
+    def _bounds(self, lower_point, upper_point) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) of the NLP: the boundary equalities, then the point bounds at every point."""
+        n_boundary, n_points = self.boundary.numel_out(1), len(self.mesh.collocation_times())
+        return (np.r_[np.zeros(n_boundary), np.tile(lower_point, n_points)],
+                np.r_[np.zeros(n_boundary), np.tile(upper_point, n_points)])
 
     def _collocation_matrix(self, times) -> ca.DM:
         """A (n_z len(times) x n_x, sparse): z_k = A[k n_z:(k + 1) n_z] x. The control points are
@@ -263,10 +270,10 @@ class BSBProblem:
         qdd = ca.jtimes(qd, u, ud) + ca.jtimes(q, u, udd)
         return ca.Function("lift", [u, ud, udd], [q, qd, qdd])
 
-    def _point_constraints(self):
-        """g(z) at one collocation point, with its bounds: actuator limits, leading foot unilateral /
-        friction / COP, body heights, and in double contact the limits of the dependent left leg
-        joints and the trailing wrench's. Forces are scaled by the weight."""
+    def _point_constraints(self, m: Margins):
+        """g(z) at one collocation point, with its bounds `m` inside the limits: actuator limits,
+        leading foot unilateral / friction / COP, body heights, and in double contact the limits of
+        the dependent left leg joints and the trailing wrench's. Forces are scaled by the weight."""
         z = ca.SX.sym("z", self.n_z)
         u, ud, udd, w = self._split(z)  # w: trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
         q, qd, qdd = self.lift(u, ud, udd)
@@ -278,7 +285,7 @@ class BSBProblem:
             lo.extend(np.broadcast_to(lower, size))
             hi.extend(np.broadcast_to(upper, size))
 
-        m = self.margins  # imposed at the points, so that the check between them has room
+        # m: imposed at the points, so that the check between them has room
         wrench_upper = -np.r_[[m.force_N] * 3, [m.moment_Nm] * 2] / self.weight
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
@@ -319,11 +326,13 @@ class BSBProblem:
             x = np.r_[x, np.zeros(n), np.full(n, share), np.full(n, share * self.limits.patch_c / 2)]
         return x
 
-    def solve(self, point, direction: float, x0: np.ndarray, multipliers: tuple | None = None) -> dict:
-        """One IPOPT solve from x0 (and the multipliers (lam_x, lam_g) of a neighbour's solution)."""
+    def solve(self, point, direction: float, x0: np.ndarray, multipliers: tuple | None = None,
+              retry: bool = False) -> dict:
+        """One IPOPT solve from x0 (and the multipliers (lam_x, lam_g) of a neighbour's solution);
+        retry: with the retry margins' bounds."""
         start = time.perf_counter()
-        args = {"x0": x0, "p": np.r_[point, direction], "lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg,
-                "ubg": self.ubg}
+        lbg, ubg = self.retry_bounds if retry else (self.lbg, self.ubg)
+        args = {"x0": x0, "p": np.r_[point, direction], "lbx": self.lbx, "ubx": self.ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if multipliers is not None:
             solver = self.warm_solver
@@ -357,26 +366,33 @@ INFEASIBLE = ("Infeasible_Problem_Detected",)
 def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (name, x0, multipliers or None) and keep the best solution that
-    passes the independent check.
+    passes the independent check. If the best optimum fails the check (between the collocation
+    points), it is solved once more from itself with the retry margins (start 'retry').
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
     restoration failure, a solution that fails the check)."""
-    attempts, best = [], None
-    for name, x0, multipliers in starts:
+    attempts = []
+
+    def attempt(name, x0, multipliers, retry=False):
         try:
-            result = problem.solve(point, direction, x0, multipliers)
+            result = problem.solve(point, direction, x0, multipliers, retry)
         except Exception as err:  # a crashing solve is a failure of this start, not of the run
             attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0, "solve_s": 0.0})
-            continue
+            return
         result["start"] = name
         attempts.append(result)
-        if not result["success"]:
-            continue
-        result["check"] = check(problem, pin_model, result["x"], point, check_points_per_interval, tolerances)
-        if result["check"]["max_violation"] <= 1.0 and (best is None or result["v"] * direction > best["v"] * direction):
-            best = result
-    record = {"starts": len(starts), "iterations": sum(a["iterations"] for a in attempts),
+        if result["success"]:
+            result["check"] = check(problem, pin_model, result["x"], point, check_points_per_interval, tolerances)
+
+    for name, x0, multipliers in starts:
+        attempt(name, x0, multipliers)
+    optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
+    if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
+        attempt("retry", optimum["x"], optimum["multipliers"], retry=True)
+    passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
+    best = max(passed, key=lambda a: a["v"] * direction, default=None)
+    record = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
               "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)}
     if best is not None:
@@ -486,6 +502,7 @@ class Setup:
     check_points_per_interval: int
     ipopt_options: dict
     margins: Margins
+    retry_margins: Margins | None  # None: no retry
 
     @classmethod
     def from_config(cls, tables: dict, config: dict) -> "Setup":
@@ -501,15 +518,16 @@ class Setup:
         pin_model = pinocchio_model.build_model(params, pinocchio_model.foot_points(
             geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
         tolerances = bsb_check.Tolerances(**bsb["tolerances"])
+        retry = bsb["retry_constraint_margin"]
         return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model, tolerances,
                    bsb["check_points_per_interval"],
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
-                   Margins.of(tolerances, bsb["constraint_margin"]))
+                   Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None)
 
     def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", **ipopt_options) -> BSBProblem:
         contact = ContactKinematics(self.chain, self.geometry, mode)
         return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
-                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly)
+                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins)
 
     def sweep(self, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
         """sweep_row with this run's check settings: the results and their result_rows table."""

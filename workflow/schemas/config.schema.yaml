@@ -382,6 +382,14 @@ properties:
           its limit, so that a solution keeps within the tolerance between the points too (0: at the limits).'
         unit: check tolerances
         default: 1.0
+      retry_constraint_margin:
+        type: number
+        minimum: 0
+        maximum: 10
+        description: 'When the best optimum at a point fails the independent check, it is solved once more from itself
+          with every inequality this many check tolerances inside its limit (start "retry"); 0 disables the retry.'
+        unit: check tolerances
+        default: 3.0
       check_points_per_interval:
         type: integer
         minimum: 2
