@@ -94,13 +94,14 @@ bsb:
     meshes:
     - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
     - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
-    - {horizon_s: 2.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 20, points_per_interval: 4, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 28, points_per_interval: 4, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 56, points_per_interval: 4, grading: 2.5}
     - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
-    - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
-    - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
-    - {horizon_s: 3.0, intervals: 20, points_per_interval: 8, grading: 2.5}
-    - {horizon_s: 4.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+    - {horizon_s: 3.0, intervals: 28, points_per_interval: 4, grading: 2.5}
     relative_change: 0.01
+    max_wall_time_s: 120
 shaping:
   gravity_mps2: 9.81
   seed_state:

@@ -13,7 +13,7 @@ def main(smk):
              for mode in ("single", "double")}
     meshes = [bsb.Mesh(m["horizon_s"], m["intervals"], m["points_per_interval"], m["grading"]) for m in study["meshes"]]
     table = bsb_convergence.study(setup, grids, study["points"], meshes, bsb.mesh_from_config(config["bsb"]),
-                                  study["relative_change"])
+                                  study["relative_change"], study["max_wall_time_s"])
     provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "bsb_convergence"))
     provenance.save_figure(figures.convergence(table), [smk.output.figure_pdf, smk.output.figure_png])
     provenance.write_manifest(smk.output.manifest, smk.output)

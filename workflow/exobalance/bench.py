@@ -98,6 +98,12 @@ def summary(comparison: pd.DataFrame) -> str:
             f"smaller at {int(smaller.sum())} points, not balanced where the baseline is at {int(lost.sum())} points")
 
 
+def _solved_with(config: dict) -> dict:
+    """The parts of a config that the BSB sweeps depend on (not the convergence study's or other stages')."""
+    parts = {k: config[k] for k in ("tables", "physics", "model", "actuator", "workspace")}
+    return {**parts, "bsb": {k: v for k, v in config["bsb"].items() if k != "convergence"}}
+
+
 def save(rows: pd.DataFrame, path: Path, info: dict) -> None:
     provenance.write_table(rows, path, {"stage": "bench", "dependencies": provenance.dependency_versions(), **info})
     provenance.write_manifest(path.parent / f"MANIFEST.{path.stem}.sha256", [path])
@@ -121,7 +127,7 @@ def main(argv=None):
     if all((out / f"{name}.parquet").is_file() for name in RUNS):
         runs = {name: pd.read_parquet(out / f"{name}.parquet") for name in RUNS}
         info = {name: provenance.read_provenance(out / f"{name}.parquet") for name in RUNS}
-        if info["method"]["config"] != info["baseline"]["config"]:
+        if _solved_with(info["method"]["config"]) != _solved_with(info["baseline"]["config"]):
             print(f"not compared: {out}'s method and baseline rows come from different configs; rerun both")
             return
         walls = {name: info[name]["wall_s"] for name in RUNS}

@@ -26,7 +26,7 @@ def project(problem: BSBProblem, previous: BSBProblem, x: np.ndarray) -> np.ndar
 
 
 def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], default: Mesh,
-          threshold: float) -> pd.DataFrame:
+          threshold: float, max_wall_time_s: float) -> pd.DataFrame:
     """One row per (study point, mesh), meshes in the given order: v_extreme, its relative change
     to the previous mesh and to the default mesh (`converged`: below `threshold`)."""
     if default not in meshes:
@@ -37,7 +37,7 @@ def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], def
         previous: dict[int, tuple] = {}
         for mesh in meshes:
             start = time.perf_counter()
-            problem = setup.problem(mode, mesh)
+            problem = setup.problem(mode, mesh, **{"ipopt.max_wall_time": float(max_wall_time_s)})
             build_s = time.perf_counter() - start
             for k, spec in enumerate(mode_points):
                 rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s))

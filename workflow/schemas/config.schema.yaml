@@ -518,18 +518,24 @@ properties:
             default:
             - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
-            - {horizon_s: 2.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 20, points_per_interval: 4, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 28, points_per_interval: 4, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 56, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
-            - {horizon_s: 2.0, intervals: 14, points_per_interval: 12, grading: 2.5}
-            - {horizon_s: 3.0, intervals: 14, points_per_interval: 8, grading: 2.5}
-            - {horizon_s: 3.0, intervals: 20, points_per_interval: 8, grading: 2.5}
-            - {horizon_s: 4.0, intervals: 20, points_per_interval: 8, grading: 2.5}
+            - {horizon_s: 3.0, intervals: 28, points_per_interval: 4, grading: 2.5}
           relative_change:
             type: number
             exclusiveMinimum: 0
             description: A refinement that changes v_extreme by less than this fraction counts as converged.
             unit: '-'
             default: 0.01
+          max_wall_time_s:
+            type: number
+            exclusiveMinimum: 0
+            description: Wall time limit per solve of the study (its finest meshes take longer than the sweep's limit).
+            unit: s
+            default: 120
   shaping:
     type: object
     description: Energy-shaping simulation of paper 002 (stages shaping_gaits, shaping_tables).
