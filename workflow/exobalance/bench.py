@@ -4,7 +4,8 @@ largest difference in v_extreme.
 
 baseline: the same formulation and mesh, one cold static start per point, no warm start, no
           retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code generation), no
-          per-solve time limit, one process: what a researcher would first write.
+          per-solve time limit, IPOPT's default MUMPS ordering, one process: what a researcher
+          would first write.
 method:   the pipeline's: NLP built once per mode with compiled point derivatives
           (BSBProblem assembly 'compiled'), continuation sweeps both ways with multiplier warm
           starts plus the static start, a retry with larger margins for optima that fail the
@@ -42,7 +43,9 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     if not method:
         setup = dataclasses.replace(setup, retry_margins=None)
     start = time.perf_counter()
-    assembly, options = ("compiled", {}) if method else ("plain", {"ipopt.max_wall_time": 1e6})
+    # the baseline keeps IPOPT's default MUMPS ordering (7: automatic choice)
+    assembly, options = (("compiled", {}) if method else
+                         ("plain", {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7}))
     problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), assembly, **options)
     build_s = time.perf_counter() - start
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
