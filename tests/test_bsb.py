@@ -3,7 +3,7 @@ the independent Pinocchio check, and the three outcomes."""
 import numpy as np
 import pytest
 
-from exobalance import actuator, bsb, bsb_check
+from exobalance import actuator, bsb, bsb_check, bsb_convergence
 from exobalance import pinocchio_model as pm
 from exobalance import workspace as ws
 
@@ -274,3 +274,25 @@ def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, 
         function = [nlp.solver.get_function(name) for nlp in (compiled, reference)]
         nnz = [f.sparsity_out(f.n_out() - 1).nnz() for f in function]
         assert nnz[0] == nnz[1]
+
+
+def test_the_convergence_study_restarts_from_the_sweeps_solution_exactly(parts, planar_chain, params):
+    """bsb_convergence.sweep_solution recovers a solution's decision variables from its stored
+    trajectory rows (DH angles and trailing wrench at the collocation times)."""
+    geometry, problem, _, contact = parts
+    rng = np.random.default_rng(3)
+    q = _upright_near(planar_chain, contact, (0.0, 0.98))
+    single_x = problem.static_start(q) + rng.normal(0, 0.02, problem.n_x)
+    double_contact = ws.ContactKinematics(planar_chain, geometry, "double")
+    double = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, double_contact, geometry, problem.limits, SMALL)
+    seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
+    q_double = ws.COMReach(planar_chain, double_contact).solve(np.array([-0.02, 0.98]), seed)
+    double_x = double.static_start(q_double) + np.r_[rng.normal(0, 0.002, 4 * SMALL.n_control),
+                                                     rng.normal(0, 20.0, 3 * SMALL.n_control)]
+    for prob, x in ((problem, single_x), (double, double_x)):
+        result = {"x": x, "status": "balanced"}
+        rows = bsb.trajectory_rows(prob, np.array([[-0.02, 0.98]]), "backward", [result])
+        assert rows.notna().all().all()  # (a near-straight trailing knee: small perturbations keep the loop closed)
+        recovered = bsb_convergence.sweep_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward", -0.02)
+        np.testing.assert_allclose(recovered, x, atol=1e-8)
+        assert bsb_convergence.sweep_solution(prob, SMALL, rows, "forward", -0.02) is None

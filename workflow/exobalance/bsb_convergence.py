@@ -1,6 +1,9 @@
 """Discretization study of the BSB NLP: at a few grid points, v_extreme on a sequence of meshes and
-horizons, each solved from the static start and from the previous mesh's solution projected on
-the new mesh; the relative change to the previous mesh shows whether the default is converged."""
+horizons, each solved from the static start, from the previous mesh's solution and from the bsb
+stage's solution at that point (its continuation sweep's optimum), both projected on the new mesh.
+The NLP is not convex: with the sweep's optimum among the starts, every mesh is searched at least
+as well as the default was, and the default mesh's row is at least the value the pipeline reports.
+The relative change to the previous mesh and to the default shows whether the default is converged."""
 from __future__ import annotations
 
 import logging
@@ -15,20 +18,46 @@ from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, solve_point
 def project(problem: BSBProblem, previous: BSBProblem, x: np.ndarray) -> np.ndarray:
     """Decision variables of `problem` whose splines are the least-squares fit, on its collocation
     times, of the solution x of `previous` (times beyond the previous horizon keep its end state)."""
-    q, w = previous.splines(x)
+    return _fit(problem, *previous.splines(x), previous.mesh.horizon)
+
+
+def sweep_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame, direction: str,
+                   com_x: float) -> np.ndarray | None:
+    """The balanced solution at (direction, com_x) of a trajectories table (bsb.trajectory_rows of a
+    sweep on `mesh`, at its collocation times) projected on `problem`; None if there is none."""
+    rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
+                        & np.isclose(trajectories["com_x_m"], com_x) & (trajectories["status"] == "balanced")]
+    if rows.empty:
+        return None
+    rows = rows.sort_values("t_s")
+    Q = rows[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+    basis = mesh.basis(rows["t_s"].to_numpy())
+    splines = [mesh.spline(np.linalg.lstsq(basis, np.array([problem.coordinates(q) for q in Q]), rcond=None)[0])]
+    if problem.double:
+        wrench = rows[["trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm"]].to_numpy()
+        splines.append(mesh.spline(np.linalg.lstsq(basis, wrench, rcond=None)[0]))
+    else:
+        splines.append(None)
+    return _fit(problem, *splines, mesh.horizon)
+
+
+def _fit(problem: BSBProblem, u, w, horizon: float) -> np.ndarray:
+    """Decision variables of `problem` fitting the splines u (and the trailing wrench w) in the
+    least-squares sense on its collocation times (beyond `horizon`: their end values)."""
     t = problem.mesh.collocation_times()
-    t_old = np.minimum(t, previous.mesh.horizon)
+    t_old = np.minimum(t, horizon)
     basis = problem.mesh.basis(t)
-    parts = [np.linalg.lstsq(basis, q(t_old), rcond=None)[0].T.ravel()]
+    parts = [np.linalg.lstsq(basis, u(t_old), rcond=None)[0].T.ravel()]
     if w is not None:
         parts.append(np.linalg.lstsq(basis, w(t_old), rcond=None)[0].T.ravel())
     return np.concatenate(parts)
 
 
-def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], default: Mesh,
-          threshold: float, max_wall_time_s: float) -> pd.DataFrame:
+def study(setup: Setup, grids: dict, trajectories: pd.DataFrame, points: list[dict], meshes: list[Mesh],
+          default: Mesh, threshold: float, max_wall_time_s: float) -> pd.DataFrame:
     """One row per (study point, mesh), meshes in the given order: v_extreme, its relative change
-    to the previous mesh and to the default mesh (`converged`: below `threshold`)."""
+    to the previous mesh and to the default mesh (`converged`: below `threshold`). trajectories:
+    the bsb stage's (on the default mesh), whose solutions at the study points are starts."""
     if default not in meshes:
         raise ValueError(f"bsb.convergence.meshes must contain the default mesh ({default.label()})")
     rows = []
@@ -40,7 +69,8 @@ def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], def
             problem = setup.problem(mode, mesh, **{"ipopt.max_wall_time": float(max_wall_time_s)})
             build_s = time.perf_counter() - start
             for k, spec in enumerate(mode_points):
-                rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s))
+                rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s,
+                                   lambda x: sweep_solution(problem, default, trajectories, spec["direction"], x)))
     table = pd.DataFrame(rows)
     at_default = table[table["mesh"] == default.label()].set_index(["mode", "direction", "com_x_m"])["v_extreme_mps"]
     reference = at_default.reindex(pd.MultiIndex.from_frame(table[["mode", "direction", "com_x_m"]])).to_numpy()
@@ -50,13 +80,17 @@ def study(setup: Setup, grids: dict, points: list[dict], meshes: list[Mesh], def
     return table
 
 
-def _solve(setup, problem, grid, spec, previous, k, build_s) -> dict:
+def _solve(setup, problem, grid, spec, previous, k, build_s, sweep_at) -> dict:
+    """One study point on one mesh; sweep_at(com_x): the bsb stage's solution there, projected."""
     com, reach = grid
     i = int(np.argmin(np.abs(com[:, 0] - spec["com_x_m"])))
     direction = DIRECTIONS[spec["direction"]]
     starts = [("static", problem.static_start(reach[i]), None)]
     if k in previous and previous[k][1] is not None:
         starts.append(("previous_mesh", project(problem, previous[k][0], previous[k][1]), None))
+    sweep = sweep_at(com[i][0])
+    if sweep is not None:
+        starts.append(("sweep", sweep, None))
     result = solve_point(problem, setup.pin_model, com[i], direction, starts, setup.tolerances,
                          setup.check_points_per_interval)
     v_before = previous[k][2] if k in previous else np.nan

@@ -93,6 +93,8 @@ rule bsb_convergence:
         **{name: table(name) for name in BSB_TABLES},
         single_grid="results/workspace/single_grid.parquet",
         double_grid="results/workspace/double_grid.parquet",
+        single_trajectories="results/bsb/single_trajectories.parquet",
+        double_trajectories="results/bsb/double_trajectories.parquet",
     output:
         table=report("results/bsb/convergence.parquet", caption="../report/bsb_convergence.rst", category="BSB"),
         figure_pdf=report("results/figures/bsb_convergence.pdf", caption="../report/bsb_convergence.rst",
