@@ -98,10 +98,13 @@ bsb:
     - {horizon_s: 2.0, intervals: 28, points_per_interval: 4, grading: 2.5}
     - {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
     - {horizon_s: 2.0, intervals: 56, points_per_interval: 4, grading: 2.5}
+    - {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5, modes: [single]}
+    - {horizon_s: 2.0, intervals: 112, points_per_interval: 4, grading: 2.5, modes: [single]}
     - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
     - {horizon_s: 3.0, intervals: 28, points_per_interval: 4, grading: 2.5}
     relative_change: 0.01
-    max_wall_time_s: 120
+    max_wall_time_s: 300
+    max_iterations: 1000
 shaping:
   gravity_mps2: 9.81
   seed_state:

@@ -197,6 +197,8 @@ def compare_if_upstream(stages: set) -> set:
     ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"),
      {WORKSPACE, GAIT} | BSB),
     ("config/smoke.yaml", lambda t: t.replace("check_points_per_interval: 20", "check_points_per_interval: 21"), BSB),
+    ("config/smoke.yaml", lambda t: t.replace("intervals: 8, points_per_interval: 6", "intervals: 8, points_per_interval: 5"),
+     {"bsb_convergence"}),
     ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
     ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
     ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),

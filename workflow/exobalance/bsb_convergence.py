@@ -53,20 +53,23 @@ def _fit(problem: BSBProblem, u, w, horizon: float) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def study(setup: Setup, grids: dict, trajectories: pd.DataFrame, points: list[dict], meshes: list[Mesh],
-          default: Mesh, threshold: float, max_wall_time_s: float) -> pd.DataFrame:
-    """One row per (study point, mesh), meshes in the given order: v_extreme, its relative change
-    to the previous mesh and to the default mesh (`converged`: below `threshold`). trajectories:
-    the bsb stage's (on the default mesh), whose solutions at the study points are starts."""
-    if default not in meshes:
-        raise ValueError(f"bsb.convergence.meshes must contain the default mesh ({default.label()})")
+def study(setup: Setup, grids: dict, trajectories: pd.DataFrame, points: list[dict], meshes: dict[str, list[Mesh]],
+          default: Mesh, threshold: float, max_wall_time_s: float, max_iterations: int) -> pd.DataFrame:
+    """One row per (study point, mesh), each mode's meshes (`meshes[mode]`) in the given order:
+    v_extreme, its relative change to the previous mesh and to the default mesh (`converged`:
+    below `threshold`). trajectories: the bsb stage's (on the default mesh), whose solutions at
+    the study points are starts."""
     rows = []
     for mode in sorted({p["mode"] for p in points}):
+        if default not in meshes[mode]:
+            raise ValueError(f"bsb.convergence.meshes must contain the default mesh ({default.label()}) "
+                             f"for {mode} contact")
         mode_points = [p for p in points if p["mode"] == mode]
         previous: dict[int, tuple] = {}
-        for mesh in meshes:
+        for mesh in meshes[mode]:
             start = time.perf_counter()
-            problem = setup.problem(mode, mesh, **{"ipopt.max_wall_time": float(max_wall_time_s)})
+            problem = setup.problem(mode, mesh, **{"ipopt.max_wall_time": float(max_wall_time_s),
+                                                   "ipopt.max_iter": int(max_iterations)})
             build_s = time.perf_counter() - start
             for k, spec in enumerate(mode_points):
                 rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s,

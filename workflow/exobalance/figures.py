@@ -166,11 +166,15 @@ def gait_against_bsb(envs: dict, com) -> plt.Figure:
 def convergence(study) -> plt.Figure:
     """v_extreme per mesh at every study point, and the relative change to the previous mesh."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))
+    # the meshes in the order solved, from the mode that solves the most (a mode may skip some)
+    per_mode = [part["mesh"].drop_duplicates().tolist() for _, part in study.groupby("mode")]
+    labels = max(per_mode, key=len)
+    labels += [mesh for mesh in study["mesh"].drop_duplicates() if mesh not in labels]
     for (mode, x, direction), part in study.groupby(["mode", "com_x_m", "direction"]):
         label = f"{mode} x={x:+.2f} {direction}"
-        axes[0].plot(range(len(part)), part["v_extreme_mps"], "o-", label=label)
-        axes[1].semilogy(range(len(part)), part["relative_change"].abs(), "o-", label=label)
-    labels = study.drop_duplicates("mesh")["mesh"].tolist()
+        positions = [labels.index(mesh) for mesh in part["mesh"]]
+        axes[0].plot(positions, part["v_extreme_mps"], "o-", label=label)
+        axes[1].semilogy(positions, part["relative_change"].abs(), "o-", label=label)
     for ax in axes:
         ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=6)
     axes[0].set(ylabel="v_extreme (m/s)", title="BSB value per mesh (hollow: not balanced)")

@@ -7,11 +7,13 @@ BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_act
 DIRECTIONS = ["forward", "backward"]
 
 
-def bsb_setup_params():
-    """The config sections an NLP depends on: params, so that changing any of them reruns it."""
+def bsb_setup_params(with_convergence=False):
+    """The config sections an NLP depends on: params, so that changing any of them reruns it (the
+    sweeps do not depend on the convergence study's settings)."""
+    bsb = {k: v for k, v in config["bsb"].items() if with_convergence or k != "convergence"}
     return {"model": config["model"], "physics": config["physics"],
             "actuator": {"gear_ratio_degree": config["actuator"]["gear_ratio_degree"]},
-            "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": config["bsb"]}
+            "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": bsb}
 
 
 rule bsb:
@@ -104,7 +106,7 @@ rule bsb_convergence:
         manifest="results/bsb/MANIFEST.convergence.sha256",
     params:
         code=code_hash("bsb_convergence"),
-        setup=bsb_setup_params(),
+        setup=bsb_setup_params(with_convergence=True),
     log:
         stage_log("bsb_convergence"),
     benchmark:

@@ -496,13 +496,20 @@ properties:
             - {mode: double, com_x_m: 0.0, direction: forward}
           meshes:
             type: array
-            description: Meshes solved at every study point; the default mesh must be among them.
+            description: Meshes solved at the study points (of the contact modes in `modes`, default both), in
+              this order; the default mesh must be among them for every mode.
             unit: '-'
             items:
               type: object
               additionalProperties: false
               required: [horizon_s, intervals, points_per_interval, grading]
               properties:
+                modes:
+                  type: array
+                  description: The contact modes whose study points this mesh is solved at (default both).
+                  minItems: 1
+                  items:
+                    enum: [single, double]
                 horizon_s:
                   type: number
                   exclusiveMinimum: 0
@@ -522,6 +529,8 @@ properties:
             - {horizon_s: 2.0, intervals: 28, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 56, points_per_interval: 4, grading: 2.5}
+            - {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5, modes: [single]}
+            - {horizon_s: 2.0, intervals: 112, points_per_interval: 4, grading: 2.5, modes: [single]}
             - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 3.0, intervals: 28, points_per_interval: 4, grading: 2.5}
           relative_change:
@@ -535,7 +544,14 @@ properties:
             exclusiveMinimum: 0
             description: Wall time limit per solve of the study (its finest meshes take longer than the sweep's limit).
             unit: s
-            default: 120
+            default: 300
+          max_iterations:
+            type: integer
+            minimum: 1
+            maximum: 100000
+            description: IPOPT iteration limit per solve of the study (its finest meshes need more than the sweep's limit).
+            unit: '-'
+            default: 1000
   shaping:
     type: object
     description: Energy-shaping simulation of paper 002 (stages shaping_gaits, shaping_tables).
