@@ -86,6 +86,12 @@ bsb:
   x_window_m:
   - -10.0
   - 10.0
+  refine:
+    single: {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5}
+    double: {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
+    mu_init: 0.001
+    max_iterations: 1000
+    max_wall_time_s: 300
   convergence:
     points:
     - {mode: single, com_x_m: 0.14, direction: forward}

@@ -13,6 +13,9 @@ bsb:
   points_per_interval: 6
   check_points_per_interval: 20
   x_window_m: [-0.05, 0.05]
+  refine:
+    single: {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}
+    double: {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}
   convergence:
     points:
     - {mode: single, com_x_m: 0.0, direction: forward}

@@ -21,7 +21,9 @@ def main(smk):
     geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], smk.params.max_heel_up_deg)
     limits = {mode: summary.loc[(summary["mode"] == mode) & summary["quantity"].isin(
         ["workspace_x_min", "workspace_x_max"]), "value"].tolist() for mode in results}
-    provenance.save_figure(figures.bsb_state_space(envs, limits, geometry), [smk.output.fig11_pdf, smk.output.fig11_png])
+    sweep_envs = {mode: bsb_summary.envelope(results[mode], y, "sweep_") for mode in results}
+    provenance.save_figure(figures.bsb_state_space(envs, limits, geometry, sweep_envs),
+                           [smk.output.fig11_pdf, smk.output.fig11_png])
     provenance.save_figure(figures.gait_against_bsb(envs, com), [smk.output.fig12_pdf, smk.output.fig12_png])
     provenance.write_manifest(smk.output.manifest, smk.output)
 

@@ -1,9 +1,12 @@
 """The BSB NLP prototype (issue 4): B-spline mesh, constraints on a known case (the static one),
 the independent Pinocchio check, and the three outcomes."""
+import copy
+
 import numpy as np
 import pytest
 
-from exobalance import actuator, bsb, bsb_check, bsb_convergence
+from conftest import CONFIG
+from exobalance import actuator, bsb, bsb_check, bsb_refine
 from exobalance import pinocchio_model as pm
 from exobalance import workspace as ws
 
@@ -276,8 +279,8 @@ def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, 
         assert nnz[0] == nnz[1]
 
 
-def test_the_convergence_study_restarts_from_the_sweeps_solution_exactly(parts, planar_chain, params):
-    """bsb_convergence.sweep_solution recovers a solution's decision variables from its stored
+def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
+    """bsb_refine.stored_solution (the refinement's and the convergence study's start) recovers a solution's decision variables from its stored
     trajectory rows (DH angles and trailing wrench at the collocation times)."""
     geometry, problem, _, contact = parts
     rng = np.random.default_rng(3)
@@ -293,6 +296,72 @@ def test_the_convergence_study_restarts_from_the_sweeps_solution_exactly(parts, 
         result = {"x": x, "status": "balanced"}
         rows = bsb.trajectory_rows(prob, np.array([[-0.02, 0.98]]), "backward", [result])
         assert rows.notna().all().all()  # (a near-straight trailing knee: small perturbations keep the loop closed)
-        recovered = bsb_convergence.sweep_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward", -0.02)
+        recovered = bsb_refine.stored_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward",
+                                               (-0.02, 0.98))
         np.testing.assert_allclose(recovered, x, atol=1e-8)
-        assert bsb_convergence.sweep_solution(prob, SMALL, rows, "forward", -0.02) is None
+        assert bsb_refine.stored_solution(prob, SMALL, rows, "forward", (-0.02, 0.98)) is None
+        assert bsb_refine.stored_solution(prob, SMALL, rows, "backward", (-0.02, 1.0)) is None
+
+
+SWEEP = bsb.Mesh(horizon=2.0, intervals=6, points_per_interval=6, grading=2.5)  # the smoke run's
+
+
+def _refine_config(refined: bsb.Mesh) -> dict:
+    """The paper config with the sweep on SWEEP and single contact refined on `refined`."""
+    config = copy.deepcopy(CONFIG)
+    config["bsb"].update(horizon_s=SWEEP.horizon, intervals=SWEEP.intervals, grading=SWEEP.grading,
+                         points_per_interval=SWEEP.points_per_interval, check_points_per_interval=20)
+    config["bsb"]["refine"]["single"] = {"horizon_s": refined.horizon, "intervals": refined.intervals,
+                                         "points_per_interval": refined.points_per_interval,
+                                         "grading": refined.grading}
+    return config
+
+
+@pytest.mark.parametrize("refined", [SWEEP, bsb.Mesh(horizon=2.0, intervals=8, points_per_interval=6, grading=2.5)])
+def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(paper_tables, planar_chain, parts,
+                                                                              refined, monkeypatch):
+    """bsb_refine on one row: the point the sweep balanced is re-solved from the sweep's solution
+    (on the sweep's own mesh the small barrier returns that optimum); the next point out from its
+    refined neighbour; the one beyond keeps the sweep's outcome and mesh. A sweep start that
+    crashes falls back to the static start."""
+    _, _, _, contact = parts
+    config = _refine_config(refined)
+    setup = bsb.Setup.from_config(paper_tables, config)
+    points = np.array([[0.0, 0.98], [0.6, 0.98], [0.8, 0.98]])  # the last two: far in front of the foot
+    reach = np.array([_upright_near(planar_chain, contact, points[0])] * 3)
+    sweep_problem = setup.problem("single", SWEEP)
+    sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, "forward")
+    assert list(sweep_rows["status"]) == ["balanced", "no_balanced_state", "no_balanced_state"]
+    trajectories = bsb.trajectory_rows(sweep_problem, points, "forward", sweep_results)
+    problem = bsb_refine.refine_problem(setup, config["bsb"], "single")
+    results = bsb_refine.refine_row(setup, problem, SWEEP, points, reach, "forward", trajectories)
+    assert results[0]["return_statuses"].startswith("sweep:") and results[0]["status"] == "balanced"
+    assert results[0]["check"]["max_violation"] <= 1.0
+    assert results[1]["return_statuses"].startswith("neighbour:") and results[1]["status"] == "no_balanced_state"
+    assert results[2] is None
+    table = bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows)
+    assert list(table.columns) == bsb.RESULT_COLUMNS + ["refined"] + [f"sweep_{c}" for c in bsb_refine.SWEEP_COLUMNS]
+    assert list(table["refined"]) == [True, True, False]
+    assert list(table["intervals"]) == [refined.intervals] * 2 + [SWEEP.intervals]  # each row's own mesh
+    assert table.loc[2, "return_statuses"] == sweep_rows.loc[2, "return_statuses"]
+    assert list(table["sweep_status"]) == list(sweep_rows["status"])
+    np.testing.assert_array_equal(table["sweep_v_extreme_mps"], sweep_rows["v_extreme_mps"])
+    kept = bsb_refine.refined_trajectories(problem, points, "forward", results)
+    assert set(kept["com_x_m"]) == {0.0} and len(kept) == len(refined.collocation_times())  # infeasible: no trajectory
+    with pytest.raises(ValueError, match="lack the points"):
+        bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows.iloc[:1])
+    if refined != SWEEP:
+        return
+    assert results[0]["v_extreme_mps"] == pytest.approx(sweep_rows.loc[0, "v_extreme_mps"], rel=1e-4)
+    solve = problem.solve  # a sweep start that crashes: the static start is tried, both recorded
+
+    def crash_from_the_sweep_start(point, direction, x0, *args):
+        if np.allclose(x0, results[0]["x"], atol=1e-8):
+            raise RuntimeError("crash")
+        return solve(point, direction, x0, *args)
+
+    monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
+    fallback = bsb_refine.refine_row(setup, problem, SWEEP, points[:1], reach[:1], "forward",
+                                     bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
+    assert fallback["return_statuses"].startswith("sweep:error: crash:0;static:")
+    assert fallback["status"] == "balanced"

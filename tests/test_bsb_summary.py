@@ -26,6 +26,24 @@ def test_envelope_and_balanced_range():
     assert bsb_summary.balanced_range(env) == (-0.1, 0.0)
 
 
+def test_the_sweep_level_envelope_reads_the_sweeps_columns():
+    """A refined table carries the sweep's outcome beside its own: envelope(..., 'sweep_') and the
+    summary's sweep rows use those columns."""
+    refined = SINGLE.assign(refined=[True] * 4 + [False] * 2,
+                            sweep_status=["balanced"] * 2 + ["solver_failure"] + ["balanced"] * 3,
+                            sweep_v_extreme_mps=[0.9, 0.1, np.nan, -0.5, -0.3, -0.1])
+    coarse = bsb_summary.envelope(refined, 1.0, "sweep_")
+    assert coarse["balanced"].tolist() == [True, False, True]
+    assert coarse["v_backward_mps"].tolist() == pytest.approx([0.1, -0.5, -0.1])
+    xrange = pd.DataFrame({"y_m": [1.0], "method": ["optimized"], "x_min_m": [-0.2], "x_max_m": [0.2]})
+    table = bsb_summary.summary({"single": refined, "double": DOUBLE}, {"single": xrange, "double": xrange}, 1.0)
+    values = table.set_index(["mode", "quantity"])["value"]
+    assert (values[("single", "balanced_x_min")], values[("single", "balanced_x_max")]) == (-0.1, 0.0)
+    assert (values[("single", "sweep_balanced_x_min")], values[("single", "sweep_balanced_x_max")]) == (-0.1, 0.1)
+    assert values[("single", "refined_points")] == 4
+    assert ("double", "sweep_balanced_x_min") not in values.index  # no sweep columns: no sweep rows
+
+
 def test_inside_interpolates_between_balanced_points_and_is_false_outside_them():
     env = bsb_summary.envelope(SINGLE, 1.0)
     # at x = -0.05 the band is [(0.2 - 0.6) / 2, (1.0 + 0.6) / 2] = [-0.2, 0.8]

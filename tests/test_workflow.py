@@ -30,6 +30,8 @@ STAGE_OUTPUTS = {
              "results/gait/checks.parquet"],
     "bsb": [f"results/bsb/{mode}_{direction}{kind}.parquet" for mode in ("single", "double")
             for direction in ("forward", "backward") for kind in ("", "_trajectories")],
+    "bsb_refine": [f"results/bsb/{mode}_{direction}_refined{kind}.parquet" for mode in ("single", "double")
+                   for direction in ("forward", "backward") for kind in ("", "_trajectories")],
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
                     "results/bsb/paper_vs_ours.parquet"],
@@ -175,7 +177,8 @@ def _bump_first_number(column):
 
 
 MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
-BSB = {"bsb", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
+BSB = {"bsb", "bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
+REFINED = {"bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # the refined NLPs and what follows
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
 
@@ -197,8 +200,9 @@ def compare_if_upstream(stages: set) -> set:
     ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"),
      {WORKSPACE, GAIT} | BSB),
     ("config/smoke.yaml", lambda t: t.replace("check_points_per_interval: 20", "check_points_per_interval: 21"), BSB),
-    ("config/smoke.yaml", lambda t: t.replace("intervals: 8, points_per_interval: 6", "intervals: 8, points_per_interval: 5"),
-     {"bsb_convergence"}),
+    ("config/smoke.yaml", lambda t: t.replace("{horizon_s: 2.0, intervals: 6, points_per_interval: 6",
+                                              "{horizon_s: 2.0, intervals: 6, points_per_interval: 5"), {"bsb_convergence"}),
+    ("config/smoke.yaml", lambda t: t.replace("  refine:\n", "  refine:\n    max_wall_time_s: 100\n"), REFINED),
     ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
     ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
     ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
@@ -267,7 +271,7 @@ def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     assert meta["params"]["source"] == "measured"
 
 
-TIMING_COLUMNS = ["solve_s", "build_s"]  # wall times: the only values that differ between two runs
+TIMING_COLUMNS = ["solve_s", "sweep_solve_s", "build_s"]  # wall times: the only values that differ between two runs
 
 
 def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
@@ -290,7 +294,7 @@ def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
         if manifest.parent.name != "bsb":
             resumed = workdir / manifest.relative_to(smoke_run)
             assert resumed.read_text() == manifest.read_text(), manifest.name
-    for out in STAGE_OUTPUTS["bsb"] + STAGE_OUTPUTS["bsb_table"] + STAGE_OUTPUTS["bsb_convergence"]:
+    for out in [out for stage in ("bsb", "bsb_refine", "bsb_table", "bsb_convergence") for out in STAGE_OUTPUTS[stage]]:
         expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
         drop = [c for c in TIMING_COLUMNS if c in expected]
         pd.testing.assert_frame_equal(resumed.drop(columns=drop), expected.drop(columns=drop))

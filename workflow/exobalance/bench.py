@@ -1,15 +1,16 @@
-"""Benchmark of the BSB sweep (`make bench`): the paper grid solved twice, by a plain baseline and
-by the pipeline's method, with wall times, time per NLP, iterations, balanced points and the
-largest difference in v_extreme.
+"""Benchmark of the BSB stage (`make bench`): the paper grid solved twice, by a plain baseline and
+by the pipeline's method, with wall times, time per point, iterations, balanced points and the
+largest difference in v_extreme, all on the converged meshes (bsb.refine).
 
-baseline: the same formulation and mesh, one cold static start per point, no warm start, no
-          retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code generation), no
-          per-solve time limit, IPOPT's default MUMPS ordering, one process: what a researcher
-          would first write.
-method:   the pipeline's: NLP built once per mode with compiled point derivatives
-          (BSBProblem assembly 'compiled'), continuation sweeps both ways with multiplier warm
-          starts plus the static start, a retry with larger margins for optima that fail the
-          check, the four (mode, direction) sweeps on two worker processes.
+baseline: the same formulation on the converged mesh, one cold static start per point, no warm
+          start, no retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code
+          generation), no per-solve time limit, the refinement's iteration limit, IPOPT's default
+          MUMPS ordering, one process: what a researcher would first write.
+method:   the pipeline's two levels: continuation sweeps both ways on the coarse sweep mesh (NLP
+          built once per mode with compiled point derivatives, multiplier warm starts plus the
+          static start, a retry with larger margins for optima that fail the check), then every
+          point re-solved on the converged mesh from its sweep solution (stage bsb_refine); the
+          four (mode, direction) tasks on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
@@ -29,30 +30,38 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from . import bsb, provenance, tables
+from . import bsb, bsb_refine, provenance, tables
 
 RUNS = {"method": 2, "baseline": 1}  # run name: worker processes
 SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
 
 
 def _sweep(task) -> tuple[pd.DataFrame, float]:
-    """One (mode, direction) sweep in this process: (result rows, NLP build seconds)."""
+    """One (mode, direction) task in this process: (result rows on the converged mesh, NLP build seconds)."""
     config, mode, direction, method, stride, root = task
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     setup = bsb.Setup.from_config(loaded, config)
-    if not method:
-        setup = dataclasses.replace(setup, retry_margins=None)
-    start = time.perf_counter()
-    # the baseline keeps IPOPT's default MUMPS ordering (7: automatic choice)
-    assembly, options = (("compiled", {}) if method else
-                         ("plain", {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7}))
-    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]), assembly, **options)
-    build_s = time.perf_counter() - start
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
     points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"])
     points, reach = points[::stride], reach[::stride]
-    _, rows = setup.sweep(problem, points, reach, direction, continuation=method)
-    return rows, build_s
+    start = time.perf_counter()
+    if not method:
+        # IPOPT's default MUMPS ordering (7: automatic choice)
+        options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7,
+                   "ipopt.max_iter": int(config["bsb"]["refine"]["max_iterations"])}
+        problem = dataclasses.replace(setup, retry_margins=None).problem(
+            mode, bsb_refine.refined_mesh(config["bsb"], mode), "plain", **options)
+        build_s = time.perf_counter() - start
+        return setup.sweep(problem, points, reach, direction, continuation=False)[1], build_s
+    sweep_mesh = bsb.mesh_from_config(config["bsb"])
+    sweep_problem = setup.problem(mode, sweep_mesh)
+    problem = bsb_refine.refine_problem(setup, config["bsb"], mode)
+    build_s = time.perf_counter() - start
+    sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, direction)
+    trajectories = bsb.trajectory_rows(sweep_problem, points, direction, sweep_results)
+    results = bsb_refine.refine_row(setup, problem, sweep_mesh, points, reach, direction, trajectories)
+    return bsb_refine.refined_rows(problem, points, direction, results, setup.check_points_per_interval,
+                                   sweep_rows), build_s
 
 
 def run(config: dict, method: bool, stride: int, root: Path, workers: int) -> dict:
@@ -70,11 +79,14 @@ def run(config: dict, method: bool, stride: int, root: Path, workers: int) -> di
 
 
 def report(name: str, result: dict) -> str:
+    """One line: wall time, build time, time and iterations per point (both levels' for the method)."""
     rows = result["rows"]
-    per_point = rows["solve_s"]
+    sweep = [c for c in ("sweep_solve_s", "sweep_iterations") if c in rows]
+    per_point = rows["solve_s"] + (rows["sweep_solve_s"] if sweep else 0.0)
+    iterations = rows["iterations"].sum() + (rows["sweep_iterations"].sum() if sweep else 0)
     return (f"{name:9s} wall {result['wall_s']:8.1f} s | NLP build {result['build_s']:6.1f} s | points {len(rows)} | "
             f"time per point median {per_point.median():6.2f} s, max {per_point.max():7.2f} s | "
-            f"iterations {int(rows['iterations'].sum())} | balanced {int((rows['status'] == 'balanced').sum())}")
+            f"iterations {int(iterations)} | balanced {int((rows['status'] == 'balanced').sum())}")
 
 
 def compare(baseline: pd.DataFrame, method: pd.DataFrame) -> pd.DataFrame:
@@ -121,7 +133,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     root, out = Path.cwd(), Path(args.out) / f"stride{args.stride}"
     config = yaml.safe_load(Path(args.config).read_text())
-    print(f"BSB benchmark: {bsb.mesh_from_config(config['bsb']).label()}, grid stride {args.stride}", flush=True)
+    meshes = "; ".join(f"{mode} {bsb_refine.refined_mesh(config['bsb'], mode).label()}" for mode in ("single", "double"))
+    print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
         result = run(config, name == "method", args.stride, root, workers=RUNS[name])
         print(report(name, result), flush=True)

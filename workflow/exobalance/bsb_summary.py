@@ -8,13 +8,14 @@ import pandas as pd
 PHASE_MODES = {"transfer": "double", "swing": "single"}
 
 
-def envelope(results: pd.DataFrame, y: float) -> pd.DataFrame:
+def envelope(results: pd.DataFrame, y: float, level: str = "") -> pd.DataFrame:
     """Per grid point of row y: the forward (largest) and backward (smallest) balanced COM X
-    velocity and each direction's status; `balanced` when both directions have a solution."""
+    velocity and each direction's status; `balanced` when both directions have a solution.
+    level 'sweep_': the continuation sweep's outcome (columns sweep_v_extreme_mps, sweep_status)."""
     row = results[np.isclose(results["com_y_m"], y)]
-    wide = row.pivot_table(index="com_x_m", columns="direction", values="v_extreme_mps", aggfunc="first",
+    wide = row.pivot_table(index="com_x_m", columns="direction", values=f"{level}v_extreme_mps", aggfunc="first",
                            dropna=False)
-    status = row.pivot_table(index="com_x_m", columns="direction", values="status", aggfunc="first")
+    status = row.pivot_table(index="com_x_m", columns="direction", values=f"{level}status", aggfunc="first")
     out = pd.DataFrame({"com_x_m": wide.index.to_numpy()})
     for direction in ("forward", "backward"):
         out[f"v_{direction}_mps"] = wide[direction].to_numpy() if direction in wide else np.nan
@@ -60,6 +61,12 @@ def _rows_of_mode(mode: str, results: pd.DataFrame, env: pd.DataFrame, xrange: p
              "total vertical ground reaction at t_f over balanced solutions")]
     for (direction, status), n in results.groupby(["direction", "status"]).size().items():
         rows.append((mode, f"{direction}_{status}", float(n), "points", "solves with this outcome"))
+    if "sweep_status" in results:  # the refined table: also the coarse sweep's range
+        sweep_min, sweep_max = balanced_range(envelope(results, y, "sweep_"))
+        rows += [(mode, "sweep_balanced_x_min", sweep_min, "m", "as balanced_x_min, on the continuation sweep's mesh"),
+                 (mode, "sweep_balanced_x_max", sweep_max, "m", "as balanced_x_max, on the continuation sweep's mesh"),
+                 (mode, "refined_points", float(results["refined"].sum()), "points",
+                  "point-directions solved on the converged mesh (the others keep the sweep's outcome)")]
     return rows
 
 

@@ -128,13 +128,20 @@ def _state_axes(ax, title, legend_loc):
     ax.legend(fontsize=7, loc=legend_loc)
 
 
-def bsb_state_space(envs: dict, workspace_x: dict, geometry) -> plt.Figure:
+def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | None = None) -> plt.Figure:
     """Figure 11: single and double contact BSBs in the X state space (COM X, COM X velocity), the
-    workspace X limits of the row and the base of support."""
+    workspace X limits of the row and the base of support; dotted, the coarse sweep's boundary
+    (`sweep_envs`) that the converged mesh refines."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
     support = {"single": (-geometry.heel_a, geometry.toe_b), "double": (geometry.metatarsal_x, geometry.toe_b)}
     for ax, mode in zip(axes, ("single", "double")):
         _bsb_band(ax, envs[mode], mode)
+        if sweep_envs is not None:
+            coarse = sweep_envs[mode]
+            for direction in ("forward", "backward"):
+                ok = coarse[coarse[f"{direction}_status"] == "balanced"]
+                ax.plot(ok["com_x_m"], ok[f"v_{direction}_mps"], ":", color=BSB_STYLES[mode][0], lw=1,
+                        label=f"{BSB_STYLES[mode][1]}, sweep mesh" if direction == "forward" else None)
         if mode == "double":
             _bsb_band(ax, envs["single"], "single")
         for x in workspace_x[mode]:

@@ -1,16 +1,18 @@
 # Stage bsb: balance stability boundaries (paper 000, Figures 11-12). One job per contact mode and
-# direction solves that row sweep (rule bsb); bsb_table joins both directions per mode, bsb_summary
-# compares and draws, bsb_convergence is the discretization study behind the default mesh.
+# direction solves that row by continuation sweeps on the coarse sweep mesh (rule bsb) and one
+# re-solves each of its points on the mode's converged mesh from the sweep's solution (bsb_refine);
+# bsb_table joins both directions' refined results per mode, bsb_summary compares and draws,
+# bsb_convergence is the discretization study behind the converged meshes.
 
 BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
               "gear_ratio_data", "passive_torque"]
 DIRECTIONS = ["forward", "backward"]
 
 
-def bsb_setup_params(with_convergence=False):
-    """The config sections an NLP depends on: params, so that changing any of them reruns it (the
-    sweeps do not depend on the convergence study's settings)."""
-    bsb = {k: v for k, v in config["bsb"].items() if with_convergence or k != "convergence"}
+def bsb_setup_params(*without):
+    """The config sections an NLP depends on, less the bsb keys `without`: params, so that changing
+    any of them reruns it (the sweeps do not depend on the refinement's or the study's settings)."""
+    bsb = {k: v for k, v in config["bsb"].items() if k not in without}
     return {"model": config["model"], "physics": config["physics"],
             "actuator": {"gear_ratio_degree": config["actuator"]["gear_ratio_degree"]},
             "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": bsb}
@@ -31,7 +33,7 @@ rule bsb:
         direction="forward|backward",
     params:
         code=code_hash("bsb"),
-        setup=bsb_setup_params(),
+        setup=bsb_setup_params("refine", "convergence"),
     log:
         "logs/bsb_{mode}_{direction}.log",
     benchmark:
@@ -40,10 +42,36 @@ rule bsb:
         "../../scripts/bsb.py"
 
 
+rule bsb_refine:
+    input:
+        **{name: table(name) for name in BSB_TABLES},
+        grid="results/workspace/{mode}_grid.parquet",
+        results=rules.bsb.output.results,
+        trajectories=rules.bsb.output.trajectories,
+    output:
+        results=report("results/bsb/{mode}_{direction}_refined.parquet", caption="../report/bsb.rst",
+                       category="BSB", subcategory="{mode} {direction}"),
+        trajectories=report("results/bsb/{mode}_{direction}_refined_trajectories.parquet",
+                            caption="../report/bsb.rst", category="BSB", subcategory="{mode} {direction}"),
+        manifest="results/bsb/MANIFEST.{mode}_{direction}_refined.sha256",
+    wildcard_constraints:
+        mode="single|double",
+        direction="forward|backward",
+    params:
+        code=code_hash("bsb_refine"),
+        setup=bsb_setup_params("convergence"),
+    log:
+        "logs/bsb_refine_{mode}_{direction}.log",
+    benchmark:
+        "logs/bsb_refine_{mode}_{direction}.benchmark.tsv"
+    script:
+        "../../scripts/bsb_refine.py"
+
+
 rule bsb_table:
     input:
-        results=expand("results/bsb/{{mode}}_{direction}.parquet", direction=DIRECTIONS),
-        trajectories=expand("results/bsb/{{mode}}_{direction}_trajectories.parquet", direction=DIRECTIONS),
+        results=expand("results/bsb/{{mode}}_{direction}_refined.parquet", direction=DIRECTIONS),
+        trajectories=expand("results/bsb/{{mode}}_{direction}_refined_trajectories.parquet", direction=DIRECTIONS),
     output:
         results=report("results/bsb/{mode}.parquet", caption="../report/bsb.rst", category="BSB",
                        subcategory="{mode}"),
@@ -95,8 +123,10 @@ rule bsb_convergence:
         **{name: table(name) for name in BSB_TABLES},
         single_grid="results/workspace/single_grid.parquet",
         double_grid="results/workspace/double_grid.parquet",
-        single_trajectories="results/bsb/single_trajectories.parquet",
-        double_trajectories="results/bsb/double_trajectories.parquet",
+        single_sweep=expand("results/bsb/single_{direction}_trajectories.parquet", direction=DIRECTIONS),
+        double_sweep=expand("results/bsb/double_{direction}_trajectories.parquet", direction=DIRECTIONS),
+        single_refined="results/bsb/single_trajectories.parquet",
+        double_refined="results/bsb/double_trajectories.parquet",
     output:
         table=report("results/bsb/convergence.parquet", caption="../report/bsb_convergence.rst", category="BSB"),
         figure_pdf=report("results/figures/bsb_convergence.pdf", caption="../report/bsb_convergence.rst",
@@ -106,7 +136,7 @@ rule bsb_convergence:
         manifest="results/bsb/MANIFEST.convergence.sha256",
     params:
         code=code_hash("bsb_convergence"),
-        setup=bsb_setup_params(with_convergence=True),
+        setup=bsb_setup_params(),
     log:
         stage_log("bsb_convergence"),
     benchmark:

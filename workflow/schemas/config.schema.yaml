@@ -333,7 +333,7 @@ properties:
         default: 100
   bsb:
     type: object
-    description: Balance stability boundaries (stages bsb, bsb_table, bsb_summary, bsb_convergence).
+    description: Balance stability boundaries (stages bsb, bsb_refine, bsb_table, bsb_summary, bsb_convergence).
     unit: '-'
     default: {}
     additionalProperties: false
@@ -349,15 +349,16 @@ properties:
         type: number
         exclusiveMinimum: 0
         maximum: 20
-        description: Horizon t_f of every trajectory; static equilibrium is imposed at t_f (chosen by the
-          convergence study).
+        description: Horizon t_f of the continuation sweep's trajectories (stage bsb); static equilibrium is imposed
+          at t_f.
         unit: s
         default: 2.0
       intervals:
         type: integer
         minimum: 1
         maximum: 400
-        description: Knot intervals of the cubic B-spline joint trajectories (chosen by the convergence study).
+        description: Knot intervals of the continuation sweep's cubic B-spline joint trajectories (coarse, so
+          that its solves are cheap; bsb.refine holds the converged meshes).
         unit: '-'
         default: 14
       points_per_interval:
@@ -465,6 +466,108 @@ properties:
         default:
         - -10.0
         - 10.0
+      refine:
+        type: object
+        description: 'The second level of the BSB method (stage bsb_refine): the sweep''s solutions re-solved on
+          each mode''s converged mesh.'
+        unit: '-'
+        default: {}
+        additionalProperties: false
+        properties:
+          single:
+            type: object
+            description: The converged mesh of single contact (chosen by the convergence study).
+            unit: '-'
+            default: {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5}
+            additionalProperties: false
+            required: [horizon_s, intervals, points_per_interval, grading]
+            properties:
+              horizon_s:
+                type: number
+                exclusiveMinimum: 0
+                maximum: 20
+                description: Horizon t_f of the refined trajectories.
+                unit: s
+                default: 2.0
+              intervals:
+                type: integer
+                minimum: 1
+                maximum: 400
+                description: Knot intervals of the refined cubic B-splines.
+                unit: '-'
+                default: 80
+              points_per_interval:
+                type: integer
+                minimum: 1
+                maximum: 100
+                description: Collocation points per knot interval.
+                unit: '-'
+                default: 4
+              grading:
+                type: number
+                minimum: 1
+                maximum: 4
+                description: Knot i at t_f (i / intervals)^grading.
+                unit: '-'
+                default: 2.5
+          double:
+            type: object
+            description: The converged mesh of double contact (chosen by the convergence study).
+            unit: '-'
+            default: {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
+            additionalProperties: false
+            required: [horizon_s, intervals, points_per_interval, grading]
+            properties:
+              horizon_s:
+                type: number
+                exclusiveMinimum: 0
+                maximum: 20
+                description: Horizon t_f of the refined trajectories.
+                unit: s
+                default: 2.0
+              intervals:
+                type: integer
+                minimum: 1
+                maximum: 400
+                description: Knot intervals of the refined cubic B-splines.
+                unit: '-'
+                default: 40
+              points_per_interval:
+                type: integer
+                minimum: 1
+                maximum: 100
+                description: Collocation points per knot interval.
+                unit: '-'
+                default: 4
+              grading:
+                type: number
+                minimum: 1
+                maximum: 4
+                description: Knot i at t_f (i / intervals)^grading.
+                unit: '-'
+                default: 2.5
+          mu_init:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 1
+            description: IPOPT's initial barrier parameter (monotone strategy) for starts near an optimum (the
+              refinement's and the convergence study's projected starts).
+            unit: '-'
+            default: 0.001
+          max_iterations:
+            type: integer
+            minimum: 1
+            maximum: 100000
+            description: IPOPT iteration limit per refined solve.
+            unit: '-'
+            default: 1000
+          max_wall_time_s:
+            type: number
+            exclusiveMinimum: 0
+            description: Wall time limit per refined solve (a guard against a hanging solve; the iteration
+              limit, unlike this one, does not depend on the machine's load); a solve that hits it is a solver_failure.
+            unit: s
+            default: 300
       convergence:
         type: object
         description: The discretization study (stage bsb_convergence, results/bsb/convergence.parquet).

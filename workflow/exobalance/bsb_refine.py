@@ -1,0 +1,143 @@
+"""Second level of the BSB method: the sweep's solutions re-solved on the mode's converged mesh.
+
+The continuation sweeps (stage bsb) search each point's optimum on a coarse mesh, where a solve is
+cheap; the convergence study shows that mesh's v_extreme 2-18 % below the converged one (the
+coarse spline space cannot express the fastest recoveries). Each point the sweep balanced is
+therefore solved once more on the converged mesh, from its sweep solution projected there (least
+squares on the new collocation times), with a small monotone barrier so that IPOPT stays with that
+optimum instead of re-searching from the interior; if that start gives no balanced solution, from
+the static configuration too. Beyond the ends of the refined range, the next point out is solved
+from its refined neighbour (continuation on the converged mesh), outwards until one is not
+balanced: the converged mesh may balance points the coarse one could not. The points beyond that
+keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
+the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .bsb import (DIRECTIONS, RESULT_COLUMNS, BSBProblem, Mesh, Setup, _better, result_rows, solve_point,
+                  trajectory_rows)
+
+SWEEP_COLUMNS = ["status", "v_extreme_mps", "max_violation", "iterations", "solve_s", "starts", "best_start",
+                 "horizon_s", "intervals", "points_per_interval", "grading"]
+
+
+def project(problem: BSBProblem, previous: BSBProblem, x: np.ndarray) -> np.ndarray:
+    """Decision variables of `problem` whose splines are the least-squares fit, on its collocation
+    times, of the solution x of `previous` (times beyond the previous horizon keep its end state)."""
+    return _fit(problem, *previous.splines(x), previous.mesh.horizon)
+
+
+def stored_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame, direction: str,
+                   point) -> np.ndarray | None:
+    """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows
+    of solutions on `mesh`, at its collocation times) projected on `problem`; None if there is none.
+    On `mesh` itself the fit recovers the solution's decision variables exactly."""
+    rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
+                        & np.isclose(trajectories["com_x_m"], point[0]) & np.isclose(trajectories["com_y_m"], point[1])
+                        & (trajectories["status"] == "balanced")]
+    if rows.empty:
+        return None
+    rows = rows.sort_values("t_s")
+    Q = rows[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+    basis = mesh.basis(rows["t_s"].to_numpy())
+    u = mesh.spline(np.linalg.lstsq(basis, np.array([problem.coordinates(q) for q in Q]), rcond=None)[0])
+    w = None
+    if problem.double:
+        wrench = rows[["trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm"]].to_numpy()
+        w = mesh.spline(np.linalg.lstsq(basis, wrench, rcond=None)[0])
+    return _fit(problem, u, w, mesh.horizon)
+
+
+def _fit(problem: BSBProblem, u, w, horizon: float) -> np.ndarray:
+    """Decision variables of `problem` fitting the splines u (and the trailing wrench w) in the
+    least-squares sense on its collocation times (beyond `horizon`: their end values)."""
+    t = problem.mesh.collocation_times()
+    t_old = np.minimum(t, horizon)
+    basis = problem.mesh.basis(t)
+    parts = [np.linalg.lstsq(basis, u(t_old), rcond=None)[0].T.ravel()]
+    if w is not None:
+        parts.append(np.linalg.lstsq(basis, w(t_old), rcond=None)[0].T.ravel())
+    return np.concatenate(parts)
+
+
+def refined_mesh(bsb: dict, mode: str) -> Mesh:
+    """The converged mesh of a contact mode (config bsb.refine.<mode>)."""
+    m = bsb["refine"][mode]
+    return Mesh(m["horizon_s"], m["intervals"], m["points_per_interval"], m["grading"])
+
+
+def near_start_options(bsb: dict, limits: dict) -> dict:
+    """IPOPT options for starts near an optimum: the small monotone barrier of bsb.refine.mu_init
+    (the default barrier, 0.1, pushes a projected solution far into the interior first), and the
+    iteration and time limits of `limits` (a config section with max_iterations, max_wall_time_s)."""
+    return {"ipopt.mu_init": float(bsb["refine"]["mu_init"]), "ipopt.mu_strategy": "monotone",
+            "ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
+
+
+def refine_problem(setup: Setup, bsb: dict, mode: str) -> BSBProblem:
+    """The NLP on the converged mesh, with the refinement's barrier and limits (config bsb.refine)."""
+    return setup.problem(mode, refined_mesh(bsb, mode), **near_start_options(bsb, bsb["refine"]))
+
+
+def refine_row(setup: Setup, problem: BSBProblem, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+               direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
+    """bsb.solve_point results on `problem` for the points of one grid row (None: not refined, the
+    sweep's outcome stands): from the sweep's solution ('sweep', and 'static' if that is not
+    balanced); then outwards from the refined range's ends from the neighbour's refined solution
+    ('neighbour'), in both sweep directions, at every point not balanced next to one that is."""
+    direction = DIRECTIONS[direction_name]
+    results: list[dict | None] = [None] * len(points)
+
+    def solve(i, starts):
+        result = solve_point(problem, setup.pin_model, points[i], direction, starts, setup.tolerances,
+                             setup.check_points_per_interval)
+        results[i] = result if results[i] is None else _better(results[i], result, direction)
+        if log:
+            log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f}: {results[i]['status']} "
+                f"v={results[i]['v_extreme_mps']:.4f} from {results[i]['best_start'] or '-'} "
+                f"({results[i]['return_statuses']}; {results[i]['solve_s']:.2f} s)")
+
+    for i, point in enumerate(points):
+        x0 = stored_solution(problem, sweep_mesh, trajectories, direction_name, point)
+        if x0 is not None:
+            solve(i, [("sweep", x0, None)])
+            if results[i]["status"] != "balanced":
+                solve(i, [("static", problem.static_start(reach[i]), None)])
+    order = np.argsort(points[:, 0])
+    for sweep in (order, order[::-1]):
+        for previous, i in zip(sweep[:-1], sweep[1:]):
+            balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
+            if balanced[0] and not balanced[1]:
+                solve(i, [("neighbour", results[previous]["x"], None)])
+    return results
+
+
+def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict | None],
+                 check_points_per_interval: int, sweep_rows: pd.DataFrame) -> pd.DataFrame:
+    """One row per point (bsb.RESULT_COLUMNS): the refined result, or where there is none the
+    sweep's row (`refined` False), with the sweep's outcome beside it (sweep_<column>)."""
+    key = ["com_x_m", "com_y_m"]
+    sweep = pd.DataFrame(points, columns=key).merge(sweep_rows, on=key, how="left", validate="one_to_one")
+    if sweep["status"].isna().any():
+        missing = sweep.loc[sweep["status"].isna(), key].to_numpy().tolist()
+        raise ValueError(f"the sweep's results lack the points {missing} (run stage bsb again)")
+    done = np.array([r is not None for r in results], bool)
+    refined = result_rows(problem, points[done], direction_name, [r for r in results if r is not None],
+                          check_points_per_interval)
+    parts = [part.assign(refined=flag, order=np.flatnonzero(done == flag))
+             for part, flag in ((refined, True), (sweep.loc[~done, RESULT_COLUMNS], False)) if len(part)]
+    table = pd.concat(parts or [refined.assign(refined=True, order=0)]).sort_values("order")
+    table = table.drop(columns="order").reset_index(drop=True)
+    for column in SWEEP_COLUMNS:
+        table[f"sweep_{column}"] = sweep[column].to_numpy()
+    return table
+
+
+def refined_trajectories(problem: BSBProblem, points: np.ndarray, direction_name: str,
+                         results: list[dict | None]) -> pd.DataFrame:
+    """bsb.trajectory_rows of the refined results (the others' are in the sweep's table)."""
+    done = [r is not None for r in results]
+    return trajectory_rows(problem, points[done], direction_name, [r for r in results if r is not None])
