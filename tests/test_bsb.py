@@ -301,6 +301,8 @@ def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
         np.testing.assert_allclose(recovered, x, atol=1e-8)
         assert bsb_refine.stored_solution(prob, SMALL, rows, "forward", (-0.02, 0.98)) is None
         assert bsb_refine.stored_solution(prob, SMALL, rows, "backward", (-0.02, 1.0)) is None
+    nothing_kept = bsb.trajectory_rows(problem, np.array([[-0.02, 0.98]]), "backward", [{"x": None}])
+    assert bsb_refine.stored_solution(problem, SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
 
 
 SWEEP = bsb.Mesh(horizon=2.0, intervals=6, points_per_interval=6, grading=2.5)  # the smoke run's

@@ -35,6 +35,8 @@ def stored_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame,
     """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows
     of solutions on `mesh`, at its collocation times) projected on `problem`; None if there is none.
     On `mesh` itself the fit recovers the solution's decision variables exactly."""
+    if trajectories.empty:  # (a sweep that kept no trajectory writes a table without the state columns)
+        return None
     rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
                         & np.isclose(trajectories["com_x_m"], point[0]) & np.isclose(trajectories["com_y_m"], point[1])
                         & (trajectories["status"] == "balanced")]
