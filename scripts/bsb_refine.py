@@ -10,14 +10,15 @@ def main(smk):
     tables = stage.load_inputs(smk)
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    problem = bsb_refine.refine_problem(setup, config["bsb"], mode)
+    nlps = bsb_refine.refine_problems(setup, config["bsb"], mode)
+    problem = nlps.near
     points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])
     sweep_rows, sweep_trajectories = pd.read_parquet(smk.input.results), pd.read_parquet(smk.input.trajectories)
     sweep_mesh = bsb.mesh_from_config(config["bsb"])
     frames, trajectories = [], []
     for y in sorted(set(points[:, 1])):  # grid row by grid row, as the sweeps
         row = points[:, 1] == y
-        results = bsb_refine.refine_row(setup, problem, sweep_mesh, points[row], reach[row], direction,
+        results = bsb_refine.refine_row(setup, nlps, sweep_mesh, points[row], reach[row], direction,
                                         sweep_trajectories, log=logging.info)
         frames.append(bsb_refine.refined_rows(problem, points[row], direction, results,
                                               setup.check_points_per_interval, sweep_rows))

@@ -323,9 +323,9 @@ def _refine_config(refined: bsb.Mesh) -> dict:
 def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(paper_tables, planar_chain, parts,
                                                                               refined, monkeypatch):
     """bsb_refine on one row: the point the sweep balanced is re-solved from the sweep's solution
-    (on the sweep's own mesh the small barrier returns that optimum); the next point out from its
-    refined neighbour; the one beyond keeps the sweep's outcome and mesh. A sweep start that
-    crashes falls back to the static start."""
+    (on the sweep's own mesh the small barrier returns that optimum) and from its static start, the
+    better kept; the next point out from its refined neighbour; the one beyond keeps the sweep's
+    outcome and mesh. A sweep start that crashes is recorded and the static start's result stands."""
     _, _, _, contact = parts
     config = _refine_config(refined)
     setup = bsb.Setup.from_config(paper_tables, config)
@@ -335,10 +335,14 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, "forward")
     assert list(sweep_rows["status"]) == ["balanced", "no_balanced_state", "no_balanced_state"]
     trajectories = bsb.trajectory_rows(sweep_problem, points, "forward", sweep_results)
-    problem = bsb_refine.refine_problem(setup, config["bsb"], "single")
-    results = bsb_refine.refine_row(setup, problem, SWEEP, points, reach, "forward", trajectories)
-    assert results[0]["return_statuses"].startswith("sweep:") and results[0]["status"] == "balanced"
-    assert results[0]["check"]["max_violation"] <= 1.0
+    nlps = bsb_refine.refine_problems(setup, config["bsb"], "single")
+    problem = nlps.near
+    results = bsb_refine.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
+    assert results[0]["return_statuses"].startswith("sweep:") and ";static:" in results[0]["return_statuses"]
+    assert results[0]["status"] == "balanced" and results[0]["check"]["max_violation"] <= 1.0
+    static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.static_start(reach[0]), None)],
+                             setup.tolerances, 20)
+    assert static["status"] == "balanced" and results[0]["v_extreme_mps"] >= static["v_extreme_mps"] - 1e-9
     assert results[1]["return_statuses"].startswith("neighbour:") and results[1]["status"] == "no_balanced_state"
     assert results[2] is None
     table = bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows)
@@ -355,7 +359,7 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     if refined != SWEEP:
         return
     assert results[0]["v_extreme_mps"] == pytest.approx(sweep_rows.loc[0, "v_extreme_mps"], rel=1e-4)
-    solve = problem.solve  # a sweep start that crashes: the static start is tried, both recorded
+    solve = problem.solve  # a sweep start that crashes: recorded, the static start's result stands
 
     def crash_from_the_sweep_start(point, direction, x0, *args):
         if np.allclose(x0, results[0]["x"], atol=1e-8):
@@ -363,7 +367,8 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
         return solve(point, direction, x0, *args)
 
     monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
-    fallback = bsb_refine.refine_row(setup, problem, SWEEP, points[:1], reach[:1], "forward",
+    fallback = bsb_refine.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
     assert fallback["return_statuses"].startswith("sweep:error: crash:0;static:")
-    assert fallback["status"] == "balanced"
+    assert fallback["status"] == "balanced" and fallback["best_start"] == static["best_start"]
+    assert fallback["v_extreme_mps"] == pytest.approx(static["v_extreme_mps"], rel=1e-9)

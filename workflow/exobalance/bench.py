@@ -5,12 +5,12 @@ largest difference in v_extreme, all on the converged meshes (bsb.refine).
 baseline: the same formulation on the converged mesh, one cold static start per point, no warm
           start, no retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code
           generation), no per-solve time limit, the refinement's iteration limit, IPOPT's default
-          MUMPS ordering, one process: what a researcher would first write.
+          MUMPS ordering and scaling, one process: what a researcher would first write.
 method:   the pipeline's two levels: continuation sweeps both ways on the coarse sweep mesh (NLP
           built once per mode with compiled point derivatives, multiplier warm starts plus the
           static start, a retry with larger margins for optima that fail the check), then every
-          point re-solved on the converged mesh from its sweep solution (stage bsb_refine); the
-          four (mode, direction) tasks on two worker processes.
+          point re-solved on the converged mesh from its sweep solution and from its static
+          configuration (stage bsb_refine); the four (mode, direction) tasks on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
@@ -46,8 +46,8 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     points, reach = points[::stride], reach[::stride]
     start = time.perf_counter()
     if not method:
-        # IPOPT's default MUMPS ordering (7: automatic choice)
-        options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7,
+        # IPOPT's default MUMPS ordering and permuting scaling (7: automatic choice)
+        options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7, "ipopt.mumps_permuting_scaling": 7,
                    "ipopt.max_iter": int(config["bsb"]["refine"]["max_iterations"])}
         problem = dataclasses.replace(setup, retry_margins=None).problem(
             mode, bsb_refine.refined_mesh(config["bsb"], mode), "plain", **options)
@@ -55,11 +55,12 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
         return setup.sweep(problem, points, reach, direction, continuation=False)[1], build_s
     sweep_mesh = bsb.mesh_from_config(config["bsb"])
     sweep_problem = setup.problem(mode, sweep_mesh)
-    problem = bsb_refine.refine_problem(setup, config["bsb"], mode)
+    nlps = bsb_refine.refine_problems(setup, config["bsb"], mode)
+    problem = nlps.near
     build_s = time.perf_counter() - start
     sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, direction)
     trajectories = bsb.trajectory_rows(sweep_problem, points, direction, sweep_results)
-    results = bsb_refine.refine_row(setup, problem, sweep_mesh, points, reach, direction, trajectories)
+    results = bsb_refine.refine_row(setup, nlps, sweep_mesh, points, reach, direction, trajectories)
     return bsb_refine.refined_rows(problem, points, direction, results, setup.check_points_per_interval,
                                    sweep_rows), build_s
 

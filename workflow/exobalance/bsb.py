@@ -171,10 +171,11 @@ class BSBProblem:
         self.retry_bounds = self._bounds(*self._point_constraints(retry_margins)[1:]) if retry_margins else None
         # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
         # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer;
-        # MUMPS with the AMF ordering 1.3-1.5x less time per iteration than its automatic choice
+        # MUMPS with the AMF ordering 1.3-1.5x less time per iteration than its automatic choice,
+        # without MC64's permuting scaling 1.4x less again (on 80 x 4, the same optima to 1e-4)
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
-                   "ipopt.mumps_pivot_order": 2, **(ipopt_options or {})}
+                   "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
         nlp, derivatives = self._assemble(assembly)
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
@@ -424,7 +425,7 @@ def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndar
             if starts:
                 result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
                                      check_points_per_interval)
-                results[i] = _better(results[i], result, direction) if i in results else result
+                results[i] = better_result(results[i], result, direction) if i in results else result
             previous = results[i]
             if log and starts:
                 log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
@@ -432,7 +433,7 @@ def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndar
     return [results[i] for i in range(len(points))]
 
 
-def _better(a: dict, b: dict, direction: float) -> dict:
+def better_result(a: dict, b: dict, direction: float) -> dict:
     """The better of two results for one point (a balanced one with the larger d * v), with the
     work of both."""
     work = {k: a[k] + b[k] for k in ("starts", "iterations", "solve_s")}

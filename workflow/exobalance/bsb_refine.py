@@ -3,10 +3,12 @@
 The continuation sweeps (stage bsb) search each point's optimum on a coarse mesh, where a solve is
 cheap; the convergence study shows that mesh's v_extreme 2-18 % below the converged one (the
 coarse spline space cannot express the fastest recoveries). Each point the sweep balanced is
-therefore solved once more on the converged mesh, from its sweep solution projected there (least
-squares on the new collocation times), with a small monotone barrier so that IPOPT stays with that
-optimum instead of re-searching from the interior; if that start gives no balanced solution, from
-the static configuration too. Beyond the ends of the refined range, the next point out is solved
+therefore solved twice more on the converged mesh, and the better checked solution kept: from its
+sweep solution projected there (least squares on the new collocation times), with a small monotone
+barrier so that IPOPT stays with that optimum instead of re-searching from the interior; and cold,
+from its static configuration with the sweep's adaptive barrier, which on the finer mesh can reach
+a better local optimum than the coarse one led to (measured: 0.9045 vs 0.9038 m/s at single
+contact X = 0.02 m forward). Beyond the ends of the refined range, the next point out is solved
 from its refined neighbour (continuation on the converged mesh), outwards until one is not
 balanced: the converged mesh may balance points the coarse one could not. The points beyond that
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
@@ -14,11 +16,13 @@ the coarse mesh found nothing to refine, and a cold start on the converged mesh 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 
-from .bsb import (DIRECTIONS, RESULT_COLUMNS, BSBProblem, Mesh, Setup, _better, result_rows, solve_point,
-                  trajectory_rows)
+from .bsb import (DIRECTIONS, RESULT_COLUMNS, BSBProblem, Mesh, Setup, better_result, result_rows,
+                  solve_point, trajectory_rows)
 
 SWEEP_COLUMNS = ["status", "v_extreme_mps", "max_violation", "iterations", "solve_s", "starts", "best_start",
                  "horizon_s", "intervals", "points_per_interval", "grading"]
@@ -79,41 +83,49 @@ def near_start_options(bsb: dict, limits: dict) -> dict:
             "ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
 
 
-def refine_problem(setup: Setup, bsb: dict, mode: str) -> BSBProblem:
-    """The NLP on the converged mesh, with the refinement's barrier and limits (config bsb.refine)."""
-    return setup.problem(mode, refined_mesh(bsb, mode), **near_start_options(bsb, bsb["refine"]))
+@dataclass
+class RefineNLPs:
+    """The NLP on a converged mesh, built twice: IPOPT's options are fixed when it is built."""
+    near: BSBProblem  # for starts near an optimum (near_start_options)
+    cold: BSBProblem  # for the static start: the sweep's adaptive barrier
 
 
-def refine_row(setup: Setup, problem: BSBProblem, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
+    """The refinement's NLPs on the converged mesh, with its iteration and time limits (bsb.refine)."""
+    mesh, limits = refined_mesh(bsb, mode), bsb["refine"]
+    cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
+    return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold))
+
+
+def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
                direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
-    """bsb.solve_point results on `problem` for the points of one grid row (None: not refined, the
-    sweep's outcome stands): from the sweep's solution ('sweep', and 'static' if that is not
-    balanced); then outwards from the refined range's ends from the neighbour's refined solution
-    ('neighbour'), in both sweep directions, at every point not balanced next to one that is."""
+    """bsb.solve_point results on the converged mesh for the points of one grid row (None: not
+    refined, the sweep's outcome stands): at every point the sweep balanced, from the sweep's
+    solution ('sweep') and from the static configuration ('static'); then outwards from the refined
+    range's ends from the neighbour's refined solution ('neighbour'), in both sweep directions, at
+    every point not balanced next to one that is."""
     direction = DIRECTIONS[direction_name]
     results: list[dict | None] = [None] * len(points)
 
-    def solve(i, starts):
-        result = solve_point(problem, setup.pin_model, points[i], direction, starts, setup.tolerances,
+    def solve(i, problem, start):
+        result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
                              setup.check_points_per_interval)
-        results[i] = result if results[i] is None else _better(results[i], result, direction)
         if log:
-            log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f}: {results[i]['status']} "
-                f"v={results[i]['v_extreme_mps']:.4f} from {results[i]['best_start'] or '-'} "
-                f"({results[i]['return_statuses']}; {results[i]['solve_s']:.2f} s)")
+            log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
+                f"v={result['v_extreme_mps']:.4f} ({result['return_statuses']}; {result['solve_s']:.2f} s)")
+        results[i] = result if results[i] is None else better_result(results[i], result, direction)
 
     for i, point in enumerate(points):
-        x0 = stored_solution(problem, sweep_mesh, trajectories, direction_name, point)
+        x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, point)
         if x0 is not None:
-            solve(i, [("sweep", x0, None)])
-            if results[i]["status"] != "balanced":
-                solve(i, [("static", problem.static_start(reach[i]), None)])
+            solve(i, nlps.near, ("sweep", x0, None))
+            solve(i, nlps.cold, ("static", nlps.cold.static_start(reach[i]), None))
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
         for previous, i in zip(sweep[:-1], sweep[1:]):
             balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
             if balanced[0] and not balanced[1]:
-                solve(i, [("neighbour", results[previous]["x"], None)])
+                solve(i, nlps.near, ("neighbour", results[previous]["x"], None))
     return results
 
 

@@ -184,7 +184,7 @@ def convergence(study) -> plt.Figure:
         axes[1].semilogy(positions, part["relative_change"].abs(), "o-", label=label)
     for ax in axes:
         ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=6)
-    axes[0].set(ylabel="v_extreme (m/s)", title="BSB value per mesh (hollow: not balanced)")
+    axes[0].set(ylabel="v_extreme (m/s)", title="BSB value per mesh (a missing point: not balanced on that mesh)")
     axes[1].set(ylabel="|relative change| to the previous mesh", title="Mesh and horizon convergence")
     axes[1].axhline(0.01, color="k", ls="--", lw=1, label="1 %")
     axes[0].legend(fontsize=7)
