@@ -1,8 +1,12 @@
-"""The benchmark's envelope comparison (issue 4, item 8) on hand-built rows."""
+"""The benchmark (issue 4, item 8): its envelope comparison on hand-built rows, and the baseline
+resuming after a kill."""
 import numpy as np
 import pandas as pd
+import pytest
 
-from exobalance import bench
+from conftest import CONFIG
+from exobalance import bench, bsb
+from exobalance import workspace as ws
 
 
 def _rows(entries):
@@ -31,3 +35,43 @@ def test_the_envelope_comparison_flags_smaller_and_lost_points_in_the_directions
     text = bench.summary(table.reset_index())
     assert "0.0500 m/s over 3 points" in text
     assert "smaller at 1 points, not balanced where the baseline is at 1 points" in text
+
+
+def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afresh(paper_tables, planar_chain,
+                                                                                   tmp_path, monkeypatch):
+    setup = bsb.Setup.from_config(paper_tables, CONFIG)
+    problem = setup.problem("single", bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5))
+    reach = ws.COMReach(planar_chain, ws.ContactKinematics(planar_chain, setup.geometry, "single"))
+    points = np.array([[0.02, 0.98], [0.0, 0.98]])  # solved in the order of X: 0.0 first
+    configurations = np.array([reach.solve(p, np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
+                               for p in points])
+    solved, kill_at = [], [None]
+    sweep_row = bsb.sweep_row
+
+    def counted(problem, pin_model, row_points, *args, **kwargs):
+        solved.append(float(row_points[0, 0]))
+        if len(solved) == kill_at[0]:
+            raise KeyboardInterrupt
+        return sweep_row(problem, pin_model, row_points, *args, **kwargs)
+
+    monkeypatch.setattr(bsb, "sweep_row", counted)
+
+    def rows(part, settings):
+        solved.clear()
+        return bench.baseline_rows(setup, problem, points, configurations, "forward", part, settings)
+
+    settings, part = {"bsb": {"intervals": 4}}, tmp_path / "parts" / "single_forward.parquet"
+    kill_at[0] = 2
+    with pytest.raises(KeyboardInterrupt):
+        rows(part, settings)
+    assert pd.read_parquet(part)["com_x_m"].tolist() == [0.0]  # the point solved before the kill
+    kill_at[0] = None
+    resumed = rows(part, settings)
+    assert solved == [0.02]
+    assert resumed["com_x_m"].tolist() == [0.02, 0.0] and (resumed["elapsed_s"] > 0).all()
+    uninterrupted = rows(tmp_path / "fresh.parquet", settings)
+    assert solved == [0.0, 0.02]
+    pd.testing.assert_frame_equal(resumed[["status", "v_extreme_mps"]], uninterrupted[["status", "v_extreme_mps"]])
+    assert rows(part, settings)["com_x_m"].tolist() == [0.02, 0.0] and solved == []
+    rows(part, {"bsb": {"intervals": 8}})
+    assert solved == [0.0, 0.02]

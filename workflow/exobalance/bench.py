@@ -14,6 +14,8 @@ method:   the pipeline's two levels: continuation sweeps both ways on the coarse
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
+the baseline saves every point as it is solved (stride<K>/baseline_parts/), so a killed baseline
+run resumes where it stopped when started again with the same settings;
 with both present, comparison.parquet there has one row per point and direction, and the points
 where the method's envelope is smaller than the baseline's are printed.
 """
@@ -22,7 +24,9 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
+import json
 import multiprocessing
+import shutil
 import time
 from pathlib import Path
 
@@ -38,7 +42,7 @@ SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("
 
 def _sweep(task) -> tuple[pd.DataFrame, float]:
     """One (mode, direction) task in this process: (result rows on the converged mesh, NLP build seconds)."""
-    config, mode, direction, method, stride, root = task
+    config, mode, direction, method, stride, root, out = task
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     setup = bsb.Setup.from_config(loaded, config)
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
@@ -52,7 +56,8 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
         problem = dataclasses.replace(setup, retry_margins=None).problem(
             mode, bsb_refine.refined_mesh(config["bsb"], mode), "plain", **options)
         build_s = time.perf_counter() - start
-        return setup.sweep(problem, points, reach, direction, continuation=False)[1], build_s
+        part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
+        return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s
     sweep_mesh = bsb.mesh_from_config(config["bsb"])
     sweep_problem = setup.problem(mode, sweep_mesh)
     nlps = bsb_refine.refine_problems(setup, config["bsb"], mode)
@@ -65,8 +70,34 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
                                    sweep_rows), build_s
 
 
-def run(config: dict, method: bool, stride: int, root: Path, workers: int) -> dict:
-    tasks = [(config, mode, direction, method, stride, root) for mode, direction in SWEEPS]
+def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray, reach: np.ndarray,
+                  direction: str, part: Path, solved_with: dict) -> pd.DataFrame:
+    """The baseline's rows: one cold static start per point (bsb.sweep_row without continuation),
+    each point's row with its seconds (`elapsed_s`: solve and check) saved to `part` as soon as it
+    is solved, so that a killed benchmark (the full grid takes hours) resumes where it stopped;
+    a part from other settings (`solved_with`) is discarded."""
+    key = ["com_x_m", "com_y_m"]
+    settings = json.loads(json.dumps(solved_with, sort_keys=True, default=str))  # as stored
+    rows = pd.read_parquet(part) if part.is_file() and provenance.read_provenance(part) == settings else None
+    for i in np.argsort(points[:, 0]):
+        if rows is not None and (np.isclose(rows[key].to_numpy(), points[i]).all(axis=1)).any():
+            continue
+        start = time.perf_counter()
+        result = bsb.sweep_row(problem, setup.pin_model, points[i:i + 1], reach[i:i + 1], bsb.DIRECTIONS[direction],
+                               setup.tolerances, setup.check_points_per_interval, continuation=False)
+        row = bsb.result_rows(problem, points[i:i + 1], direction, result, setup.check_points_per_interval)
+        rows = pd.concat([rows, row.assign(elapsed_s=time.perf_counter() - start)], ignore_index=True)
+        part.parent.mkdir(parents=True, exist_ok=True)
+        provenance.write_table(rows, part, solved_with)
+    order = pd.DataFrame(points, columns=key).round(9)
+    rounded = rows.assign(**{k: rows[k].round(9) for k in key})
+    return order.merge(rounded, on=key, how="left", validate="one_to_one")[rows.columns]
+
+
+def run(config: dict, method: bool, stride: int, root: Path, workers: int, out: Path) -> dict:
+    """Both levels' rows of one run, its wall time and NLP build seconds; the baseline's wall time is
+    its build time plus its points' seconds (one process: the wall time, also when resumed)."""
+    tasks = [(config, mode, direction, method, stride, root, out) for mode, direction in SWEEPS]
     start = time.perf_counter()
     if workers == 1:
         outputs = [_sweep(t) for t in tasks]
@@ -76,7 +107,10 @@ def run(config: dict, method: bool, stride: int, root: Path, workers: int) -> di
             outputs = list(pool.map(_sweep, tasks))
     wall = time.perf_counter() - start
     rows = pd.concat([o[0] for o in outputs], ignore_index=True)
-    return {"rows": rows, "wall_s": wall, "build_s": sum(o[1] for o in outputs)}
+    build_s = sum(o[1] for o in outputs)
+    if not method:
+        wall = build_s + rows["elapsed_s"].sum()
+    return {"rows": rows, "wall_s": wall, "build_s": build_s}
 
 
 def report(name: str, result: dict) -> str:
@@ -137,10 +171,12 @@ def main(argv=None):
     meshes = "; ".join(f"{mode} {bsb_refine.refined_mesh(config['bsb'], mode).label()}" for mode in ("single", "double"))
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
-        result = run(config, name == "method", args.stride, root, workers=RUNS[name])
+        result = run(config, name == "method", args.stride, root, RUNS[name], out)
         print(report(name, result), flush=True)
         save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
                                                       "build_s": result["build_s"], "config": config})
+        if name == "baseline":  # complete: a new baseline run starts afresh
+            shutil.rmtree(out / "baseline_parts", ignore_errors=True)
     if all((out / f"{name}.parquet").is_file() for name in RUNS):
         runs = {name: pd.read_parquet(out / f"{name}.parquet") for name in RUNS}
         info = {name: provenance.read_provenance(out / f"{name}.parquet") for name in RUNS}
