@@ -468,8 +468,8 @@ properties:
         - 10.0
       refine:
         type: object
-        description: 'The second level of the BSB method (stage bsb_refine): the sweep''s solutions re-solved on
-          each mode''s converged mesh.'
+        description: 'The second level of the BSB method (stage bsb_refine): each point the sweep balanced
+          re-solved on its mode''s converged mesh from the sweep''s solution and from its static start.'
         unit: '-'
         default: {}
         additionalProperties: false
