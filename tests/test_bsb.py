@@ -1,6 +1,8 @@
 """The BSB NLP prototype (issue 4): B-spline mesh, constraints on a known case (the static one),
 the independent Pinocchio check, and the three outcomes."""
 import copy
+import os
+import time
 
 import numpy as np
 import pytest
@@ -218,6 +220,32 @@ def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_
                                 TOLERANCES, 10)
     assert timed_out["status"] == "solver_failure"
     assert "Maximum_WallTime_Exceeded" in timed_out["return_statuses"]
+
+
+def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
+    """Resilience below Python: a solve that never returns (as one stuck inside a factorization,
+    where IPOPT's time limit is not checked) is killed at the hard time limit, and one whose
+    process dies is recorded; both are solver failures and the other points are solved."""
+    _, problem, pin_model, contact = parts
+    points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
+    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    solve = problem.solve
+
+    def hang_or_die(point, *args, **kwargs):
+        if point[0] == 0.0:
+            time.sleep(60)
+        if point[0] == 0.02:
+            os._exit(3)
+        return solve(point, *args, **kwargs)
+
+    monkeypatch.setattr(problem, "solve", hang_or_die)
+    monkeypatch.setattr(problem, "hard_time_limit", 5.0)
+    start = time.perf_counter()
+    results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
+    assert time.perf_counter() - start < 40
+    assert "Solve_Succeeded" in results[0]["return_statuses"] and results[0]["check"] is not None
+    assert results[1]["status"] == "solver_failure" and "hard time limit" in results[1]["return_statuses"]
+    assert results[2]["status"] == "solver_failure" and "exit code 3" in results[2]["return_statuses"]
 
 
 def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):

@@ -18,6 +18,7 @@ chatter). Torques and the leading foot's wrench come from the chain's inverse dy
 """
 from __future__ import annotations
 
+import multiprocessing
 import time
 from dataclasses import dataclass
 
@@ -176,6 +177,9 @@ class BSBProblem:
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
+        # IPOPT checks its wall time between iterations only; a solve stuck inside one factorization
+        # is ended by `guarded_solve` at twice that limit plus 10 s (the bench baseline: no limit)
+        self.hard_time_limit = 2.0 * float(options.get("ipopt.max_wall_time", np.inf)) + 10.0
         nlp, derivatives = self._assemble(assembly)
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
@@ -365,6 +369,49 @@ class BSBProblem:
 INFEASIBLE = ("Infeasible_Problem_Detected",)
 
 
+def _solve_in_child(problem: BSBProblem, connection, args) -> None:
+    try:
+        result = problem.solve(*args)
+        result["multipliers"] = tuple(np.asarray(m).ravel() for m in result["multipliers"])
+        connection.send(result)
+    except Exception as err:  # sent to the parent, which records it as this start's failure
+        connection.send(err)
+    finally:
+        connection.close()
+
+
+def guarded_solve(problem: BSBProblem, *args) -> dict:
+    """problem.solve(*args) in a forked child process (it inherits the built NLP), killed after
+    `problem.hard_time_limit` seconds: a solve that hangs inside the linear algebra (where IPOPT's
+    own time limit is never checked) or kills its process fails this start only. An exception
+    in the solve is raised here; a timeout or a dead child raise RuntimeError."""
+    if not np.isfinite(problem.hard_time_limit):
+        return problem.solve(*args)
+    context = multiprocessing.get_context("fork")
+    receiver, sender = context.Pipe(duplex=False)
+    child = context.Process(target=_solve_in_child, args=(problem, sender, args), daemon=True)
+    start = time.perf_counter()
+    child.start()
+    sender.close()
+    try:
+        if not receiver.poll(problem.hard_time_limit):
+            raise RuntimeError(f"hard time limit: no result after {problem.hard_time_limit:g} s")
+        try:
+            result = receiver.recv()
+        except EOFError:
+            child.join(5.0)
+            raise RuntimeError(f"the solve's process died (exit code {child.exitcode})") from None
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+        receiver.close()
+    if isinstance(result, Exception):
+        raise result
+    result["solve_s"] = time.perf_counter() - start
+    return result
+
+
 def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (name, x0, multipliers or None) and keep the best solution that
@@ -378,8 +425,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
 
     def attempt(name, x0, multipliers, retry=False):
         try:
-            result = problem.solve(point, direction, x0, multipliers, retry)
-        except Exception as err:  # a crashing solve is a failure of this start, not of the run
+            result = guarded_solve(problem, point, direction, x0, multipliers, retry)
+        except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
             attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0, "solve_s": 0.0})
             return
         result["start"] = name
