@@ -4,7 +4,8 @@ largest difference in v_extreme, all on the converged meshes (bsb.refine).
 
 baseline: the same formulation on the converged mesh, one cold static start per point, no warm
           start, no retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code
-          generation), no per-solve time limit, the refinement's iteration limit, IPOPT's default
+          generation), no IPOPT time limit (only the refinement's hard limit on a solve stuck
+          inside the linear algebra), the refinement's iteration limit, IPOPT's default
           MUMPS ordering and scaling, one process: what a researcher would first write.
 method:   the pipeline's two levels: continuation sweeps both ways on the coarse sweep mesh (NLP
           built once per mode with compiled point derivatives, multiplier warm starts plus the
@@ -55,6 +56,9 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
                    "ipopt.max_iter": int(config["bsb"]["refine"]["max_iterations"])}
         problem = dataclasses.replace(setup, retry_margins=None).problem(
             mode, bsb_refine.refined_mesh(config["bsb"], mode), "plain", **options)
+        # no IPOPT time limit, but the refinement's hard limit: a solve stuck inside one MUMPS
+        # factorization (single X = -0.32 m forward: over 100 min) would otherwise never end
+        problem.hard_time_limit = bsb.hard_time_limit(float(config["bsb"]["refine"]["max_wall_time_s"]))
         build_s = time.perf_counter() - start
         part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
         return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s

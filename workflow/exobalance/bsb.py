@@ -177,9 +177,7 @@ class BSBProblem:
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
-        # IPOPT checks its wall time between iterations only; a solve stuck inside one factorization
-        # is ended by `guarded_solve` at twice that limit plus 10 s (the bench baseline: no limit)
-        self.hard_time_limit = 2.0 * float(options.get("ipopt.max_wall_time", np.inf)) + 10.0
+        self.hard_time_limit = hard_time_limit(float(options.get("ipopt.max_wall_time", np.inf)))
         nlp, derivatives = self._assemble(assembly)
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
@@ -367,6 +365,12 @@ class BSBProblem:
 
 
 INFEASIBLE = ("Infeasible_Problem_Detected",)
+
+
+def hard_time_limit(max_wall_time_s: float) -> float:
+    """The time after which `guarded_solve` kills a solve: IPOPT checks its own wall time limit only
+    between iterations, so a solve stuck inside one factorization needs this one."""
+    return 2.0 * max_wall_time_s + 10.0
 
 
 def _solve_in_child(problem: BSBProblem, connection, args) -> None:
