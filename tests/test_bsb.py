@@ -245,6 +245,7 @@ def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(pa
     assert time.perf_counter() - start < 40
     assert "Solve_Succeeded" in results[0]["return_statuses"] and results[0]["check"] is not None
     assert results[1]["status"] == "solver_failure" and "hard time limit" in results[1]["return_statuses"]
+    assert results[1]["solve_s"] >= 5.0  # the time spent until the kill is recorded
     assert results[2]["status"] == "solver_failure" and "exit code 3" in results[2]["return_statuses"]
 
 

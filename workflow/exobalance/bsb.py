@@ -428,10 +428,12 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     attempts = []
 
     def attempt(name, x0, multipliers, retry=False):
+        start = time.perf_counter()
         try:
             result = guarded_solve(problem, point, direction, x0, multipliers, retry)
         except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
-            attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0, "solve_s": 0.0})
+            attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0,
+                             "solve_s": time.perf_counter() - start})
             return
         result["start"] = name
         attempts.append(result)
