@@ -195,12 +195,17 @@ def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, param
     assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)
 
 
+def _three_points_of_a_row(planar_chain, contact):
+    """Three neighbouring grid points (X = -0.02, 0, 0.02 m at Y = 0.98 m) and their static configurations."""
+    points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
+    return points, np.array([_upright_near(planar_chain, contact, p) for p in points])
+
+
 def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
     """Resilience: one NLP that raises and one that hits the per-solve wall time limit are kept as
     solver failures with their reason; every other point of the sweep is still solved."""
     geometry, problem, pin_model, contact = parts
-    points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
-    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    points, reach = _three_points_of_a_row(planar_chain, contact)
     solve = problem.solve
 
     def crash_at_the_middle(point, *args, **kwargs):
@@ -227,8 +232,7 @@ def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(pa
     where IPOPT's time limit is not checked) is killed at the hard time limit, and one whose
     process dies is recorded; both are solver failures and the other points are solved."""
     _, problem, pin_model, contact = parts
-    points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
-    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    points, reach = _three_points_of_a_row(planar_chain, contact)
     solve = problem.solve
 
     def hang_or_die(point, *args, **kwargs):
