@@ -2,6 +2,7 @@
 the independent Pinocchio check, and the three outcomes."""
 import copy
 import os
+import signal
 import time
 
 import numpy as np
@@ -251,6 +252,46 @@ def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(pa
     assert results[1]["status"] == "solver_failure" and "hard time limit" in results[1]["return_statuses"]
     assert results[1]["solve_s"] >= 5.0  # the time spent until the kill is recorded
     assert results[2]["status"] == "solver_failure" and "exit code 3" in results[2]["return_statuses"]
+
+
+def test_a_solve_dies_with_the_process_that_started_it(parts, planar_chain, monkeypatch, tmp_path):
+    """An interrupted run (its job process killed) leaves no solve running: the forked solve is
+    killed with its parent."""
+    _, problem, pin_model, contact = parts
+    points, reach = _three_points_of_a_row(planar_chain, contact)
+    pid_file = tmp_path / "solve.pid"
+
+    def hang(point, *args, **kwargs):
+        pid_file.write_text(str(os.getpid()))
+        time.sleep(60)
+
+    monkeypatch.setattr(problem, "solve", hang)
+    monkeypatch.setattr(problem, "hard_time_limit", 120.0)
+    job = os.fork()
+    if job == 0:  # the job process: starts the solve and waits for it
+        try:
+            bsb.guarded_solve(problem, points[0], 1.0, problem.static_start(reach[0]), None, False)
+        finally:
+            os._exit(0)
+    deadline = time.perf_counter() + 30
+    while not pid_file.exists() and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    solve_pid = int(pid_file.read_text())
+    os.kill(job, signal.SIGKILL)
+    os.waitpid(job, 0)
+    deadline = time.perf_counter() + 10
+    while _running(solve_pid) and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert not _running(solve_pid)
+
+
+def _running(pid: int) -> bool:
+    """Whether process `pid` exists and is not a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):

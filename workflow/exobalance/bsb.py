@@ -18,7 +18,10 @@ chatter). Torques and the leading foot's wrench come from the chain's inverse dy
 """
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
+import os
+import signal
 import time
 from dataclasses import dataclass
 
@@ -373,7 +376,18 @@ def hard_time_limit(max_wall_time_s: float) -> float:
     return 2.0 * max_wall_time_s + 10.0
 
 
-def _solve_in_child(problem: BSBProblem, connection, args) -> None:
+def _die_with_parent(parent_pid: int) -> None:
+    """Linux: this process is killed when its parent dies (an interrupted run leaves no solve running)."""
+    try:
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+    except (AttributeError, OSError):  # not Linux: the child ends at its hard time limit instead
+        return
+    if os.getppid() != parent_pid:  # the parent died before prctl
+        os._exit(1)
+
+
+def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> None:
+    _die_with_parent(parent_pid)
     try:
         result = problem.solve(*args)
         result["multipliers"] = tuple(np.asarray(m).ravel() for m in result["multipliers"])
@@ -393,7 +407,7 @@ def guarded_solve(problem: BSBProblem, *args) -> dict:
         return problem.solve(*args)
     context = multiprocessing.get_context("fork")
     receiver, sender = context.Pipe(duplex=False)
-    child = context.Process(target=_solve_in_child, args=(problem, sender, args), daemon=True)
+    child = context.Process(target=_solve_in_child, args=(problem, sender, args, os.getpid()), daemon=True)
     start = time.perf_counter()
     child.start()
     sender.close()
