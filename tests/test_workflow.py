@@ -275,25 +275,29 @@ TIMING_COLUMNS = ["solve_s", "sweep_solve_s", "build_s"]  # wall times: the only
 
 
 def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
-    """Kill -9 the smoke run while the BSB jobs run; --unlock and --rerun-incomplete finish it with
-    the uninterrupted run's results: every other stage byte-identical (same manifests), every BSB
-    table equal but for its wall times; verify passes."""
+    """Kill -9 a run of the BSB tables (and the stages they need) while the BSB jobs run; --unlock and
+    --rerun-incomplete finish it with the uninterrupted run's results: the workspace stage
+    byte-identical (same manifests), every BSB table equal but for its wall times; verify passes.
+    The paper 002 stages are left out: they take most of the smoke run and no BSB job needs them."""
     workdir = copy_repo(tmp_path / "repo")
-    cmd = [SNAKEMAKE, "--cores", "2", "--configfile", "config/smoke.yaml"]
+    targets = [f"results/bsb/MANIFEST.{name}.sha256" for name in ("single", "double", "convergence")]
+    cmd = [SNAKEMAKE, "--cores", "2", *targets, "--configfile", "config/smoke.yaml"]  # --configfile takes a list
     run = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                            start_new_session=True)
     deadline, log = time.monotonic() + 600, workdir / "logs" / "bsb_single_forward.log"
-    while not (log.exists() and " x=" in log.read_text()) and time.monotonic() < deadline:
+    while run.poll() is None and not (log.exists() and " x=" in log.read_text()) and time.monotonic() < deadline:
         time.sleep(0.02)  # the first point solved: the job is mid-stage (the smoke job takes seconds)
+    assert run.poll() is None, f"the run to be killed ended by itself (exit code {run.returncode})"
     os.killpg(run.pid, signal.SIGKILL)
     run.wait()
     assert not (workdir / "results" / "bsb" / "MANIFEST.single_forward.sha256").exists()  # killed mid-stage
     snakemake(workdir, "--unlock")  # a kill -9 leaves Snakemake's lock behind
-    snakemake(workdir, "--rerun-incomplete")
-    for manifest in sorted((smoke_run / "results").glob("*/MANIFEST*.sha256")):
-        if manifest.parent.name != "bsb":
-            resumed = workdir / manifest.relative_to(smoke_run)
-            assert resumed.read_text() == manifest.read_text(), manifest.name
+    snakemake(workdir, "--rerun-incomplete", *targets)
+    upstream = sorted(p.relative_to(workdir) for p in (workdir / "results").glob("*/MANIFEST*.sha256")
+                      if p.parent.name != "bsb")
+    assert {p.parts[1] for p in upstream} == {"workspace"}
+    for manifest in upstream:
+        assert (workdir / manifest).read_text() == (smoke_run / manifest).read_text(), manifest
     for out in [out for stage in ("bsb", "bsb_refine", "bsb_table", "bsb_convergence") for out in STAGE_OUTPUTS[stage]]:
         expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
         drop = [c for c in TIMING_COLUMNS if c in expected]

@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import os
@@ -38,8 +39,15 @@ def sha256_json(value) -> str:
     return hashlib.sha256(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def _imported_modules(path: Path, package_dir: Path) -> set[Path]:
+def _imported_modules(path: Path, package_dir: Path) -> frozenset[Path]:
     """Package modules that the file at `path` imports directly."""
+    stat = path.stat()
+    return _parsed_imports(path, package_dir, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=None)
+def _parsed_imports(path: Path, package_dir: Path, mtime_ns: int, size: int) -> frozenset[Path]:
+    """_imported_modules, parsed once per file version: a dry run hashes every stage's code (14 rules)."""
     tree = ast.parse(path.read_text(), filename=str(path))
     inside = path.parent == package_dir
     found = set()
@@ -60,7 +68,7 @@ def _imported_modules(path: Path, package_dir: Path) -> set[Path]:
             for candidate in (module.with_suffix(".py"), module / "__init__.py"):
                 if candidate.is_file():
                     found.add(candidate)
-    return found
+    return frozenset(found)
 
 
 def package_sources(script, package_dir) -> list[Path]:
