@@ -139,7 +139,7 @@ def test_compensating_limb_inertia_makes_the_underactuated_shaped_inertia_indefi
 def passive_gait(params, impedance):
     options = walking.SimulationOptions(rtol=1e-9, atol=1e-9, samples_per_second=200)
     make = functools.partial(gaits.make_walker, params, impedance, options)
-    solver = gaits.FixedPointSolver(make, gaits.FixedPointOptions(seed_steps=2, tolerance=1e-7), workers=1)
+    solver = gaits.FixedPointSolver(make, gaits.FixedPointOptions(seed_steps=2, tolerance=1e-7), workers=2)
     seed = np.r_[SEED_Q, SEED_QD][gaits.REDUCED]
     return solver, solver.solve(Shaping(), seed)
 
