@@ -9,6 +9,12 @@ BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_act
 DIRECTIONS = ["forward", "backward"]
 
 
+def single_contact_first(wildcards):
+    """Job priority: single contact's sweeps and refinements (the finer converged mesh, the paper run's
+    longest chain) start before double contact's, so that no long job is left to run alone at the end."""
+    return 1 if wildcards.mode == "single" else 0
+
+
 def bsb_setup_params(*without):
     """The config sections an NLP depends on, less the bsb keys `without`: params, so that changing
     any of them reruns it (the sweeps do not depend on the refinement's or the study's settings)."""
@@ -34,6 +40,7 @@ rule bsb:
     params:
         code=code_hash("bsb"),
         setup=bsb_setup_params("refine", "convergence"),
+    priority: single_contact_first
     log:
         "logs/bsb_{mode}_{direction}.log",
     benchmark:
@@ -60,6 +67,7 @@ rule bsb_refine:
     params:
         code=code_hash("bsb_refine"),
         setup=bsb_setup_params("convergence"),
+    priority: single_contact_first
     log:
         "logs/bsb_refine_{mode}_{direction}.log",
     benchmark:
