@@ -14,6 +14,7 @@ method:   the pipeline's two levels: continuation sweeps both ways on the coarse
           configuration (stage bsb_refine); the four (mode, direction) tasks on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
+                               [--baseline-workers 2]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
 the baseline saves every point as it is solved (stride<K>/baseline_parts/), so a killed baseline
 run resumes where it stopped when started again with the same settings;
@@ -169,13 +170,17 @@ def main(argv=None):
     parser.add_argument("--stride", type=int, default=1, help="every K-th grid point only (a quicker look)")
     parser.add_argument("--run", nargs="+", choices=RUNS, default=list(RUNS), help="which runs (default both)")
     parser.add_argument("--out", default="results/bench", help="folder for the rows (stride<K>/<run>.parquet)")
+    parser.add_argument("--baseline-workers", type=int, default=RUNS["baseline"],
+                        help="processes for the baseline's four (mode, direction) tasks; its wall time stays "
+                             "one process's (build plus the points' seconds), this only gets it sooner")
     args = parser.parse_args(argv)
     root, out = Path.cwd(), Path(args.out) / f"stride{args.stride}"
     config = yaml.safe_load(Path(args.config).read_text())
     meshes = "; ".join(f"{mode} {bsb_refine.refined_mesh(config['bsb'], mode).label()}" for mode in ("single", "double"))
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
-        result = run(config, name == "method", args.stride, root, RUNS[name], out)
+        workers = args.baseline_workers if name == "baseline" else RUNS[name]
+        result = run(config, name == "method", args.stride, root, workers, out)
         print(report(name, result), flush=True)
         save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
                                                       "build_s": result["build_s"], "config": config})
