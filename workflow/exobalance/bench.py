@@ -52,14 +52,7 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     points, reach = points[::stride], reach[::stride]
     start = time.perf_counter()
     if not method:
-        # IPOPT's default MUMPS ordering and permuting scaling (7: automatic choice)
-        options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7, "ipopt.mumps_permuting_scaling": 7,
-                   "ipopt.max_iter": int(config["bsb"]["refine"]["max_iterations"])}
-        problem = dataclasses.replace(setup, retry_margins=None).problem(
-            mode, bsb_refine.refined_mesh(config["bsb"], mode), "plain", **options)
-        # no IPOPT time limit, but the refinement's hard limit: a solve stuck inside one MUMPS
-        # factorization (single X = -0.32 m forward: over 100 min) would otherwise never end
-        problem.hard_time_limit = bsb.hard_time_limit(float(config["bsb"]["refine"]["max_wall_time_s"]))
+        problem = baseline_problem(setup, config["bsb"], mode)
         build_s = time.perf_counter() - start
         part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
         return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s
@@ -73,6 +66,20 @@ def _sweep(task) -> tuple[pd.DataFrame, float]:
     results = bsb_refine.refine_row(setup, nlps, sweep_mesh, points, reach, direction, trajectories)
     return bsb_refine.refined_rows(problem, points, direction, results, setup.check_points_per_interval,
                                    sweep_rows), build_s
+
+
+def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBProblem:
+    """The baseline's NLP: the converged mesh, CasADi's automatic derivatives in MX ("plain"), no
+    retry, IPOPT's default MUMPS ordering and permuting scaling (7: automatic choice), the
+    refinement's iteration limit, no IPOPT time limit."""
+    options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7, "ipopt.mumps_permuting_scaling": 7,
+               "ipopt.max_iter": int(bsb_config["refine"]["max_iterations"])}
+    problem = dataclasses.replace(setup, retry_margins=None).problem(
+        mode, bsb_refine.refined_mesh(bsb_config, mode), "plain", **options)
+    # but the refinement's hard limit: a solve stuck inside one MUMPS factorization (single
+    # X = -0.32 m forward: over 100 min) would otherwise never end
+    problem.hard_time_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
+    return problem
 
 
 def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray, reach: np.ndarray,
