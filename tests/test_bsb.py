@@ -446,3 +446,50 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     assert fallback["return_statuses"].startswith("sweep:error: crash:0;static:")
     assert fallback["status"] == "balanced" and fallback["best_start"] == static["best_start"]
     assert fallback["v_extreme_mps"] == pytest.approx(static["v_extreme_mps"], rel=1e-9)
+
+
+def test_below_chord_finds_points_under_their_neighbours_chord():
+    """Hand-checked on v = 1 - 50 x^2 (concave: none below) and with 0.90 at x = 0.03, below the
+    chord of (0, 1.0) and (0.04, 0.92), 0.94; a NaN (not balanced) neighbour or point is not tested."""
+    x = np.array([0.0, 0.03, 0.04, 0.06, 0.08])
+    concave = 1.0 - 50.0 * x**2  # 1.0, 0.955, 0.92, 0.82, 0.68
+    assert list(bsb_refine.below_chord(x, concave)) == []
+    assert list(bsb_refine.below_chord(x, np.where(x == 0.03, 0.90, concave))) == [1]
+    assert list(bsb_refine.below_chord(x, np.array([np.nan, 0.1, 0.6, np.nan, 0.4]))) == []
+    assert list(bsb_refine.below_chord(x[:2], np.array([1.0, 0.0]))) == []
+
+
+class _Stub:
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+
+@pytest.mark.parametrize("gain", [True, False])
+def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(monkeypatch, gain):
+    """refine_row's last pass on a stubbed solver (start name, the point a start's solution belongs
+    to): X = 0.02 m (0.5 m/s) lies below the chord of its neighbours (1.0, 0.9), so it is solved from
+    both; from X = 0 it reaches 0.97 m/s (above the chord: the pass ends) or, without a gain, the
+    pass ends after the two starts (each neighbour solution is tried once)."""
+    v_sweep = [1.0, 0.5, 0.9, 0.8]
+    calls = []
+
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
+        (name, x0, _), = starts
+        i = int(round(point[0] / 0.02))
+        calls.append((name, i, int(x0[0])))
+        v = {"sweep": v_sweep[i], "chord": 0.97 if gain and int(x0[0]) == 0 else 0.5}.get(name, np.nan)
+        status = "solver_failure" if np.isnan(v) else "balanced"
+        return {"status": status, "v_extreme_mps": v, "x": np.array([i]), "best_start": name, "starts": 1,
+                "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
+
+    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
+    problem = _Stub(static_start=lambda reach: np.array([-1]))
+    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(4)])
+    results = bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(4),
+                                    "forward", None)
+    assert calls[:8] == [(name, i, i if name == "sweep" else -1) for i in range(4) for name in ("sweep", "static")]
+    assert sorted(calls[8:]) == [("chord", 1, 0), ("chord", 1, 2)]
+    assert results[1]["v_extreme_mps"] == (0.97 if gain else 0.5)
+    assert results[1]["best_start"] == ("chord" if gain else "sweep") and results[1]["starts"] == 4

@@ -11,7 +11,8 @@ method:   the pipeline's two levels: continuation sweeps both ways on the coarse
           built once per mode with compiled point derivatives, multiplier warm starts plus the
           static start, a retry with larger margins for optima that fail the check), then every
           point re-solved on the converged mesh from its sweep solution and from its static
-          configuration (stage bsb_refine); the four (mode, direction) tasks on two worker processes.
+          configuration, the outward continuation and the points below their neighbours' chord
+          from the neighbours (stage bsb_refine); the four (mode, direction) tasks on two worker processes.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
                                [--baseline-workers 2]

@@ -13,6 +13,11 @@ from its refined neighbour (continuation on the converged mesh), outwards until 
 balanced: the converged mesh may balance points the coarse one could not. The points beyond that
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
 the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
+Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
+each neighbour's refined solution, until no such start is left: a boundary varies smoothly with x,
+and such a dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s
+from X = -0.28 m's solution; starting every point from both neighbours instead, measured on 126
+of those some 160 solves, took 1,772 s and gained more than 1e-4 m/s only at points below the chord).
 """
 from __future__ import annotations
 
@@ -103,7 +108,8 @@ def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndar
     refined, the sweep's outcome stands): at every point the sweep balanced, from the sweep's
     solution ('sweep') and from the static configuration ('static'); then outwards from the refined
     range's ends from the neighbour's refined solution ('neighbour'), in both sweep directions, at
-    every point not balanced next to one that is."""
+    every point not balanced next to one that is; last, every point below its neighbours' chord
+    (below_chord) from each neighbour's refined solution ('chord'), until no new start is left."""
     direction = DIRECTIONS[direction_name]
     results: list[dict | None] = [None] * len(points)
 
@@ -126,7 +132,28 @@ def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndar
             balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
             if balanced[0] and not balanced[1]:
                 solve(i, nlps.near, ("neighbour", results[previous]["x"], None))
-    return results
+    tried = set()  # (point, neighbour, the neighbour's v): each neighbour solution is tried once per point
+    while True:
+        speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
+                          for r in results])
+        starts = [(order[k], j) for k in below_chord(points[order, 0], speed[order]) for j in order[[k - 1, k + 1]]
+                  if (order[k], j, results[j]["v_extreme_mps"]) not in tried]
+        if not starts:
+            return results
+        for i, j in starts:
+            tried.add((i, j, results[j]["v_extreme_mps"]))
+            solve(i, nlps.near, ("chord", results[j]["x"], None))
+
+
+def below_chord(x: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """Indices k (x ascending) whose speed (d * v_extreme; NaN: not balanced) lies below the chord
+    of both neighbours' (k - 1, k + 1, both balanced). A boundary is a maximum over trajectories and
+    varies smoothly with x, so a point below its neighbours' chord is likely a worse local optimum:
+    the refinement solves it again from each neighbour's solution (start 'chord')."""
+    k = np.arange(1, len(x) - 1)
+    chord = speed[k - 1] + (speed[k + 1] - speed[k - 1]) * (x[k] - x[k - 1]) / (x[k + 1] - x[k - 1])
+    with np.errstate(invalid="ignore"):
+        return k[speed[k] < chord]  # False wherever a NaN is involved
 
 
 def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict | None],
