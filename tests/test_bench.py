@@ -75,3 +75,26 @@ def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afr
     assert rows(part, settings)["com_x_m"].tolist() == [0.02, 0.0] and solved == []
     rows(part, {"bsb": {"intervals": 8}})
     assert solved == [0.0, 0.02]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_tasks_run_by_priority_and_hand_out_the_tasks_they_make_possible(workers):
+    """_run_by_priority on str.upper tasks: with one process strictly lowest priority first, and a
+    task handed out by a finished one (priority 0) runs before those still waiting; with two, every
+    task still runs once and each output reaches its own handler."""
+    ran = []
+
+    def record(name, more=()):
+        def then(output):
+            assert output == name.upper()
+            ran.append(name)
+            return list(more)
+        return then
+
+    follow_up = [(0, str.upper, ("d",), record("d"))]
+    tasks = [(3, str.upper, ("c",), record("c")), (1, str.upper, ("a",), record("a", follow_up)),
+             (2, str.upper, ("b",), record("b"))]
+    bench._run_by_priority(workers, tasks)
+    assert sorted(ran) == ["a", "b", "c", "d"]
+    if workers == 1:
+        assert ran == ["a", "d", "b", "c"]

@@ -493,3 +493,34 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
     assert sorted(calls[8:]) == [("chord", 1, 0), ("chord", 1, 2)]
     assert results[1]["v_extreme_mps"] == (0.97 if gain else 0.5)
     assert results[1]["best_start"] == ("chord" if gain else "sweep") and results[1]["starts"] == 4
+
+
+@pytest.mark.parametrize("step, retries", [(5e-5, 0), (5e-4, 2)])
+def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_threshold(monkeypatch, step, retries):
+    """X = 0.02 and 0.04 m (0.5, 0.45 m/s) both lie below their neighbours' chord; each one's start
+    from the other raises it by `step` (from the outer neighbours: no gain). A 5e-5 m/s change is
+    below CHORD_RETRY_MIN_GAIN_MPS (1e-4): the pass ends after the four first starts; after a 5e-4
+    change each is tried once more from the other, which then gives nothing new."""
+    v_sweep = [1.0, 0.5, 0.45, 0.9, 0.8]
+    calls = []
+
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
+        (name, x0, _), = starts
+        i, j = int(round(point[0] / 0.02)), int(x0[0])
+        calls.append((name, i, j))
+        v = v_sweep[i] if name != "chord" else v_sweep[i] + (step if {i, j} == {1, 2} else -0.2)
+        return {"status": "balanced" if name != "static" else "solver_failure", "v_extreme_mps": v,
+                "x": np.array([i]), "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0,
+                "return_statuses": f"{name}:x"}
+
+    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
+    problem = _Stub(static_start=lambda reach: np.array([-1]))
+    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(5)])
+    results = bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(5),
+                                    "forward", None)
+    chord = calls[10:]
+    assert sorted(chord[:4]) == [("chord", 1, 0), ("chord", 1, 2), ("chord", 2, 1), ("chord", 2, 3)]
+    assert sorted(chord[4:]) == [("chord", 1, 2), ("chord", 2, 1)][:retries]
+    assert [r["v_extreme_mps"] for r in results[1:3]] == pytest.approx([0.5 + step, 0.45 + step])

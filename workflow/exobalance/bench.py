@@ -12,7 +12,11 @@ method:   the pipeline's two levels: continuation sweeps both ways on the coarse
           static start, a retry with larger margins for optima that fail the check), then every
           point re-solved on the converged mesh from its sweep solution and from its static
           configuration, the outward continuation and the points below their neighbours' chord
-          from the neighbours (stage bsb_refine); the four (mode, direction) tasks on two worker processes.
+          from the neighbours (stage bsb_refine), on two worker processes: each (mode, direction)'s
+          sweep, then a task per point for the refinement's first step (bsb_refine.refine_points:
+          independent per point), then its continue_row, whichever is possible and most urgent first
+          (the same solves as the pipeline's jobs, in finer tasks, so that no process idles while the
+          longest row's refinement runs alone).
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
                                [--baseline-workers 2]
@@ -27,6 +31,8 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
+import heapq
+import itertools
 import json
 import multiprocessing
 import shutil
@@ -43,30 +49,142 @@ RUNS = {"method": 2, "baseline": 1}  # run name: worker processes
 SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
 
 
-def _sweep(task) -> tuple[pd.DataFrame, float]:
-    """One (mode, direction) task in this process: (result rows on the converged mesh, NLP build seconds)."""
-    config, mode, direction, method, stride, root, out = task
+def _baseline_task(task) -> tuple[pd.DataFrame, float]:
+    """The baseline's (mode, direction) task in this process: (its rows, NLP build seconds)."""
+    config, mode, direction, stride, root, out = task
+    setup, points, reach = _grid_setup(config, mode, stride, root)
+    start = time.perf_counter()
+    problem = baseline_problem(setup, config["bsb"], mode)
+    build_s = time.perf_counter() - start
+    part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
+    return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s
+
+
+def _grid_setup(config: dict, mode: str, stride: int, root: Path):
+    """(bsb.Setup, grid points, reaching configurations) of a mode's paper grid (every stride-th point)."""
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
-    setup = bsb.Setup.from_config(loaded, config)
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
     points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"])
-    points, reach = points[::stride], reach[::stride]
+    return bsb.Setup.from_config(loaded, config), points[::stride], reach[::stride]
+
+
+@dataclasses.dataclass
+class _MethodNLPs:
+    setup: bsb.Setup
+    points: np.ndarray
+    reach: np.ndarray
+    sweep_mesh: bsb.Mesh
+    sweep: bsb.BSBProblem
+    refine: bsb_refine.RefineNLPs
+
+
+_BUILT: dict = {}  # the method's NLPs per (mode, stride, root), built once in each worker process
+
+
+def _method_nlps(config: dict, mode: str, stride: int, root: Path) -> tuple[_MethodNLPs, float]:
+    """This process's NLPs of a mode (built on first use) and the seconds spent building them now."""
+    key = (mode, stride, str(root))
+    if key in _BUILT:
+        return _BUILT[key], 0.0
+    setup, points, reach = _grid_setup(config, mode, stride, root)
     start = time.perf_counter()
-    if not method:
-        problem = baseline_problem(setup, config["bsb"], mode)
-        build_s = time.perf_counter() - start
-        part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
-        return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s
     sweep_mesh = bsb.mesh_from_config(config["bsb"])
-    sweep_problem = setup.problem(mode, sweep_mesh)
-    nlps = bsb_refine.refine_problems(setup, config["bsb"], mode)
-    problem = nlps.near
-    build_s = time.perf_counter() - start
-    sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, direction)
-    trajectories = bsb.trajectory_rows(sweep_problem, points, direction, sweep_results)
-    results = bsb_refine.refine_row(setup, nlps, sweep_mesh, points, reach, direction, trajectories)
-    return bsb_refine.refined_rows(problem, points, direction, results, setup.check_points_per_interval,
-                                   sweep_rows), build_s
+    built = _MethodNLPs(setup, points, reach, sweep_mesh, setup.problem(mode, sweep_mesh),
+                        bsb_refine.refine_problems(setup, config["bsb"], mode))
+    _BUILT[key] = built
+    return built, time.perf_counter() - start
+
+
+def _method_sweep(config, mode, direction, stride, root):
+    """Stage bsb's continuation sweeps of one (mode, direction): (rows, trajectories, build seconds)."""
+    nlps, build_s = _method_nlps(config, mode, stride, root)
+    results, rows = nlps.setup.sweep(nlps.sweep, nlps.points, nlps.reach, direction)
+    return rows, bsb.trajectory_rows(nlps.sweep, nlps.points, direction, results), build_s
+
+
+def _method_point(config, mode, direction, stride, root, i, trajectories):
+    """bsb_refine.refine_points at point i alone: (its result or None, build seconds)."""
+    nlps, build_s = _method_nlps(config, mode, stride, root)
+    results = bsb_refine.refine_points(nlps.setup, nlps.refine, nlps.sweep_mesh, nlps.points, nlps.reach, direction,
+                                       trajectories, [i])
+    return results[i], build_s
+
+
+def _method_finish(config, mode, direction, stride, root, results, sweep_rows):
+    """bsb_refine.continue_row after all points' first step, and the rows: (rows, build seconds)."""
+    nlps, build_s = _method_nlps(config, mode, stride, root)
+    results = bsb_refine.continue_row(nlps.setup, nlps.refine, nlps.points, direction, results)
+    return bsb_refine.refined_rows(nlps.refine.near, nlps.points, direction, results,
+                                   nlps.setup.check_points_per_interval, sweep_rows), build_s
+
+
+@dataclasses.dataclass
+class _MethodRun:
+    """What the method's tasks hand back: each (mode, direction)'s rows, by its rank in SWEEPS, and
+    the NLP build seconds of all processes."""
+    rows: dict = dataclasses.field(default_factory=dict)
+    build_s: float = 0.0
+
+
+def _method_tasks(config: dict, stride: int, root: Path, rank: int, mode: str, direction: str,
+                  collected: _MethodRun) -> list:
+    """The first task of one (mode, direction) of the method, whose completion hands out the next
+    (see _run_by_priority): the sweep; then each point's first refinement step (refine_points, a task
+    per point: they are independent); then continue_row once all are in. Priority: a row's last step
+    first, the sweeps last, and between rows the order of SWEEPS."""
+    task = (config, mode, direction, stride, root)
+    row: dict = {}
+
+    def then(step):  # the handler of one task's output, which also counts its build seconds
+        def handle(output):
+            collected.build_s += output[-1]
+            return step(*output[:-1])
+        return handle
+
+    def finish_when_complete():
+        if row["missing"]:
+            return []
+        return [((0, rank), _method_finish, task + (row["results"], row["sweep_rows"]), then(finished))]
+
+    def swept(sweep_rows, trajectories):
+        row.update(sweep_rows=sweep_rows, results=[None] * len(sweep_rows), missing=set(range(len(sweep_rows))))
+        return [((1, rank, i), _method_point, task + (i, trajectories), then(point_done(i)))
+                for i in range(len(sweep_rows))] or finish_when_complete()
+
+    def point_done(i):
+        def store(result):
+            row["results"][i] = result
+            row["missing"].discard(i)
+            return finish_when_complete()
+        return store
+
+    def finished(rows):
+        collected.rows[rank] = rows
+        return []
+
+    return [((2, rank), _method_sweep, task, then(swept))]
+
+
+def _run_by_priority(workers: int, tasks: list) -> None:
+    """Run tasks (priority, function, arguments, then) on `workers` processes, the lowest priority
+    first whenever a process is free; then(output) returns the tasks that output makes possible."""
+    queue, order = [], itertools.count()
+
+    def push(new):
+        for priority, function, arguments, then in new:
+            heapq.heappush(queue, (priority, next(order), function, arguments, then))
+
+    push(tasks)
+    context = multiprocessing.get_context("spawn")  # CasADi solvers are built inside each worker
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        running = {}
+        while queue or running:
+            while queue and len(running) < workers:
+                _, _, function, arguments, then = heapq.heappop(queue)
+                running[pool.submit(function, *arguments)] = then
+            finished, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
+            for future in finished:
+                push(running.pop(future)(future.result()))
 
 
 def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBProblem:
@@ -110,20 +228,23 @@ def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray,
 def run(config: dict, method: bool, stride: int, root: Path, workers: int, out: Path) -> dict:
     """Both levels' rows of one run, its wall time and NLP build seconds; the baseline's wall time is
     its build time plus its points' seconds (one process: the wall time, also when resumed)."""
-    tasks = [(config, mode, direction, method, stride, root, out) for mode, direction in SWEEPS]
     start = time.perf_counter()
+    if method:
+        collected = _MethodRun()
+        _run_by_priority(workers, [task for rank, (mode, direction) in enumerate(SWEEPS)
+                                   for task in _method_tasks(config, stride, root, rank, mode, direction, collected)])
+        rows = pd.concat([collected.rows[rank] for rank in sorted(collected.rows)], ignore_index=True)
+        return {"rows": rows, "wall_s": time.perf_counter() - start, "build_s": collected.build_s}
+    tasks = [(config, mode, direction, stride, root, out) for mode, direction in SWEEPS]
     if workers == 1:
-        outputs = [_sweep(t) for t in tasks]
+        outputs = [_baseline_task(t) for t in tasks]
     else:
         context = multiprocessing.get_context("spawn")  # CasADi solvers are built inside each worker
         with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-            outputs = list(pool.map(_sweep, tasks))
-    wall = time.perf_counter() - start
+            outputs = list(pool.map(_baseline_task, tasks))
     rows = pd.concat([o[0] for o in outputs], ignore_index=True)
     build_s = sum(o[1] for o in outputs)
-    if not method:
-        wall = build_s + rows["elapsed_s"].sum()
-    return {"rows": rows, "wall_s": wall, "build_s": build_s}
+    return {"rows": rows, "wall_s": build_s + rows["elapsed_s"].sum(), "build_s": build_s}
 
 
 def report(name: str, result: dict) -> str:

@@ -102,47 +102,74 @@ def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
     return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold))
 
 
+CHORD_RETRY_MIN_GAIN_MPS = 1e-4
+"""A neighbour's solution is tried again at a point below the chord only once its d * v has grown by
+more than this since the last try: smaller changes give the same start in effect (measured: single
+X = -0.12 and -0.10 m backward re-solved on 1e-5 m/s changes of each other, 88 s, no gain)."""
+
+
 def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
                direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
     """bsb.solve_point results on the converged mesh for the points of one grid row (None: not
-    refined, the sweep's outcome stands): at every point the sweep balanced, from the sweep's
-    solution ('sweep') and from the static configuration ('static'); then outwards from the refined
-    range's ends from the neighbour's refined solution ('neighbour'), in both sweep directions, at
-    every point not balanced next to one that is; last, every point below its neighbours' chord
-    (below_chord) from each neighbour's refined solution ('chord'), until no new start is left."""
-    direction = DIRECTIONS[direction_name]
+    refined, the sweep's outcome stands): refine_points at every point, then continue_row."""
+    indices = np.arange(len(points))
+    results = refine_points(setup, nlps, sweep_mesh, points, reach, direction_name, trajectories, indices, log)
+    return continue_row(setup, nlps, points, direction_name, results, log)
+
+
+def refine_points(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+                  direction_name: str, trajectories: pd.DataFrame, indices, log=None) -> list[dict | None]:
+    """The refinement's first step at the row's points `indices`, each independent of the others (so
+    they may be solved in any order or process): at every point the sweep balanced, from the sweep's
+    solution ('sweep') and from the static configuration ('static'), the better kept; None elsewhere."""
     results: list[dict | None] = [None] * len(points)
-
-    def solve(i, problem, start):
-        result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
-                             setup.check_points_per_interval)
-        if log:
-            log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
-                f"v={result['v_extreme_mps']:.4f} ({result['return_statuses']}; {result['solve_s']:.2f} s)")
-        results[i] = result if results[i] is None else better_result(results[i], result, direction)
-
-    for i, point in enumerate(points):
-        x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, point)
+    for i in indices:
+        x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, points[i])
         if x0 is not None:
-            solve(i, nlps.near, ("sweep", x0, None))
-            solve(i, nlps.cold, ("static", nlps.cold.static_start(reach[i]), None))
+            _solve(setup, nlps.near, points, i, direction_name, ("sweep", x0, None), results, log)
+            _solve(setup, nlps.cold, points, i, direction_name, ("static", nlps.cold.static_start(reach[i]), None),
+                   results, log)
+    return results
+
+
+def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
+                 results: list[dict | None], log=None) -> list[dict | None]:
+    """The refinement's steps along the row after refine_points (`results`, updated in place and
+    returned): outwards from the refined range's ends from the neighbour's refined solution
+    ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
+    every point below its neighbours' chord (below_chord) from each neighbour's refined solution
+    ('chord'), until no new start is left (CHORD_RETRY_MIN_GAIN_MPS)."""
+    direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
         for previous, i in zip(sweep[:-1], sweep[1:]):
             balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
             if balanced[0] and not balanced[1]:
-                solve(i, nlps.near, ("neighbour", results[previous]["x"], None))
-    tried = set()  # (point, neighbour, the neighbour's v): each neighbour solution is tried once per point
+                _solve(setup, nlps.near, points, i, direction_name, ("neighbour", results[previous]["x"], None),
+                       results, log)
+    tried = {}  # (point, neighbour): the neighbour's d * v when its solution was last tried there
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
                           for r in results])
         starts = [(order[k], j) for k in below_chord(points[order, 0], speed[order]) for j in order[[k - 1, k + 1]]
-                  if (order[k], j, results[j]["v_extreme_mps"]) not in tried]
+                  if speed[j] > tried.get((order[k], j), -np.inf) + CHORD_RETRY_MIN_GAIN_MPS]
         if not starts:
             return results
         for i, j in starts:
-            tried.add((i, j, results[j]["v_extreme_mps"]))
-            solve(i, nlps.near, ("chord", results[j]["x"], None))
+            tried[i, j] = speed[j]
+            _solve(setup, nlps.near, points, i, direction_name, ("chord", results[j]["x"], None), results, log)
+
+
+def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direction_name: str, start: tuple,
+           results: list[dict | None], log) -> None:
+    """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result)."""
+    direction = DIRECTIONS[direction_name]
+    result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
+                         setup.check_points_per_interval)
+    if log:
+        log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
+            f"v={result['v_extreme_mps']:.4f} ({result['return_statuses']}; {result['solve_s']:.2f} s)")
+    results[i] = result if results[i] is None else better_result(results[i], result, direction)
 
 
 def below_chord(x: np.ndarray, speed: np.ndarray) -> np.ndarray:
