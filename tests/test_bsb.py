@@ -464,6 +464,18 @@ class _Stub:
         self.__dict__.update(fields)
 
 
+def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
+    """refine_row forward on n points 2 cm apart with bsb.solve_point replaced by `solve_point`;
+    a start's x is the index of the point it belongs to (the static start's: -1)."""
+    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
+    problem = _Stub(static_start=lambda reach: np.array([-1]))
+    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(n)])
+    return bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(n),
+                                 "forward", None)
+
+
 @pytest.mark.parametrize("gain", [True, False])
 def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(monkeypatch, gain):
     """refine_row's last pass on a stubbed solver (start name, the point a start's solution belongs
@@ -482,13 +494,7 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
         return {"status": status, "v_extreme_mps": v, "x": np.array([i]), "best_start": name, "starts": 1,
                 "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
 
-    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
-    problem = _Stub(static_start=lambda reach: np.array([-1]))
-    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
-    points = np.array([[0.02 * i, 1.0] for i in range(4)])
-    results = bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(4),
-                                    "forward", None)
+    results = _refine_stubbed_row(monkeypatch, solve_point, 4)
     assert calls[:8] == [(name, i, i if name == "sweep" else -1) for i in range(4) for name in ("sweep", "static")]
     assert sorted(calls[8:]) == [("chord", 1, 0), ("chord", 1, 2)]
     assert results[1]["v_extreme_mps"] == (0.97 if gain else 0.5)
@@ -513,13 +519,7 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
                 "x": np.array([i]), "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0,
                 "return_statuses": f"{name}:x"}
 
-    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
-    problem = _Stub(static_start=lambda reach: np.array([-1]))
-    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
-    points = np.array([[0.02 * i, 1.0] for i in range(5)])
-    results = bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(5),
-                                    "forward", None)
+    results = _refine_stubbed_row(monkeypatch, solve_point, 5)
     chord = calls[10:]
     assert sorted(chord[:4]) == [("chord", 1, 0), ("chord", 1, 2), ("chord", 2, 1), ("chord", 2, 3)]
     assert sorted(chord[4:]) == [("chord", 1, 2), ("chord", 2, 1)][:retries]
