@@ -92,6 +92,7 @@ bsb:
     mu_init: 0.001
     max_iterations: 1000
     max_wall_time_s: 300
+    parts: 4
   convergence:
     points:
     - {mode: single, com_x_m: 0.14, direction: forward}

@@ -16,6 +16,7 @@ bsb:
   refine:
     single: {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}
     double: {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}
+    parts: 2
   convergence:
     points:
     - {mode: single, com_x_m: 0.0, direction: forward}

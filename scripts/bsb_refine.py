@@ -1,6 +1,8 @@
-"""Stage bsb_refine: one contact mode's BSB in one direction, the sweep's solutions re-solved on the converged mesh."""
+"""Stage bsb_refine: one contact mode's BSB in one direction on the converged mesh, continued along each
+grid row from the first step of all parts of stage bsb_refine_points."""
 import logging
 
+import numpy as np
 import pandas as pd
 
 from exobalance import bsb, bsb_refine, provenance, stage
@@ -8,18 +10,19 @@ from exobalance import bsb, bsb_refine, provenance, stage
 
 def main(smk):
     tables = stage.load_inputs(smk)
-    config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
+    config, direction = smk.params.setup, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    nlps = bsb_refine.refine_problems(setup, config["bsb"], mode)
+    nlps = bsb_refine.refine_problems(setup, config["bsb"], smk.wildcards.mode)
     problem = nlps.near
-    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])
-    sweep_rows, sweep_trajectories = pd.read_parquet(smk.input.results), pd.read_parquet(smk.input.trajectories)
-    sweep_mesh = bsb.mesh_from_config(config["bsb"])
+    points, _ = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])
+    sweep_rows = pd.read_parquet(smk.input.results)
+    first_step = pd.concat([pd.read_parquet(path) for path in smk.input.first_step], ignore_index=True)
+    first_results = bsb_refine.first_step_results(first_step, points)
     frames, trajectories = [], []
     for y in sorted(set(points[:, 1])):  # grid row by grid row, as the sweeps
-        row = points[:, 1] == y
-        results = bsb_refine.refine_row(setup, nlps, sweep_mesh, points[row], reach[row], direction,
-                                        sweep_trajectories, log=logging.info)
+        row = np.flatnonzero(points[:, 1] == y)
+        results = bsb_refine.continue_row(setup, nlps, points[row], direction, [first_results[k] for k in row],
+                                          log=logging.info)
         frames.append(bsb_refine.refined_rows(problem, points[row], direction, results,
                                               setup.check_points_per_interval, sweep_rows))
         trajectories.append(bsb_refine.refined_trajectories(problem, points[row], direction, results))

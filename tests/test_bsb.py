@@ -6,6 +6,7 @@ import signal
 import time
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from conftest import CONFIG
@@ -524,3 +525,63 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
     assert sorted(chord[:4]) == [("chord", 1, 0), ("chord", 1, 2), ("chord", 2, 1), ("chord", 2, 3)]
     assert sorted(chord[4:]) == [("chord", 1, 2), ("chord", 2, 1)][:retries]
     assert [r["v_extreme_mps"] for r in results[1:3]] == pytest.approx([0.5 + step, 0.45 + step])
+
+
+def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_path):
+    """The pipeline's path (stage bsb_refine_points: part_indices and refine_points for each of 2 parts,
+    each part's first_step_table through a Parquet file; stage bsb_refine: first_step_results, then
+    continue_row) against refine_row in one process, on a stubbed solver: every point the sweep balanced
+    is in exactly one part, the same solves are made, the solutions come back bit for bit and the
+    refined tables are equal. X = 0.06 m, not balanced by the sweep, is first solved from a neighbour;
+    the static start fails without a checked optimum at X = 0.04 m (no x, no check)."""
+    n = 6
+    sweep_status = ["balanced"] * 3 + ["solver_failure"] + ["balanced"] * 2
+    solutions = np.random.default_rng(0).normal(size=(n, 5))
+    calls = []
+
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
+        (name, x0, _), = starts
+        i = int(round(point[0] / 0.02))
+        calls.append((name, i, tuple(x0)))
+        v = {"sweep": [1.0, 0.5, 0.9, np.nan, 0.7, 0.6][i], "static": 0.55 if i != 2 else np.nan}.get(name, 0.8)
+        if np.isnan(v):
+            return {"status": "solver_failure", "v_extreme_mps": np.nan, "x": None, "check": None, "best_start": "",
+                    "starts": 1, "iterations": 300, "solve_s": 0.5, "return_statuses": f"{name}:Maximum_Iterations_Exceeded:300"}
+        check = {"violations": {"joint_limit": 1e-4}, "max_violation": 0.1 * i, "worst_category": "joint_limit",
+                 "final_vertical_reaction_N": 1124.9, "v_check_mps": v + 1e-6}
+        return {"status": "balanced", "v_extreme_mps": v, "x": solutions[i] * (2.0 if name == "static" else 1.0),
+                "check": check, "best_start": name, "starts": 1, "iterations": 10 + i, "solve_s": 0.25,
+                "return_statuses": f"{name}:Solve_Succeeded:{10 + i}"}
+
+    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point:
+                        solutions[round(point[0] / 0.02)] if sweep_status[round(point[0] / 0.02)] == "balanced" else None)
+    problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, contact=_Stub(mode="single"), double=False)
+    nlps, setup = bsb_refine.RefineNLPs(problem, problem), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(n)])
+    sweep_rows = pd.DataFrame({"com_x_m": points[:, 0], "com_y_m": points[:, 1], "status": sweep_status,
+                               **{c: 0 for c in bsb.RESULT_COLUMNS + bsb_refine.SWEEP_COLUMNS
+                                  if c not in ("com_x_m", "com_y_m", "status")}})
+
+    one_process = bsb_refine.refine_row(setup, nlps, SWEEP, points, np.zeros(n), "forward", None)
+    one_process_calls, calls[:] = list(calls), []
+    parts = [bsb_refine.part_indices(points, sweep_rows, 2, part) for part in range(2)]
+    assert [list(p) for p in parts] == [[0, 2, 5], [1, 4]]
+    for part, indices in enumerate(parts):
+        results = bsb_refine.refine_points(setup, nlps, SWEEP, points, np.zeros(n), "forward", None, indices)
+        bsb_refine.first_step_table(points, results).to_parquet(tmp_path / f"part{part}.parquet")
+    first_step = pd.concat([pd.read_parquet(tmp_path / f"part{part}.parquet") for part in range(2)], ignore_index=True)
+    in_parts = bsb_refine.continue_row(setup, nlps, points, "forward", bsb_refine.first_step_results(first_step, points))
+
+    assert sorted(calls) == sorted(one_process_calls) and ("neighbour", 3, tuple(solutions[2])) in calls
+    for a, b in zip(one_process, in_parts):
+        assert a["status"] == b["status"] and (a["x"] is None) == (b["x"] is None)
+        if a["x"] is not None:
+            assert a["x"].tobytes() == b["x"].tobytes()
+    assert in_parts[2]["return_statuses"].endswith("static:Maximum_Iterations_Exceeded:300")
+    tables = [bsb_refine.refined_rows(problem, points, "forward", r, 20, sweep_rows) for r in (one_process, in_parts)]
+    pd.testing.assert_frame_equal(*tables)
+    with pytest.raises(ValueError, match="refined twice"):
+        bsb_refine.first_step_results(pd.concat([first_step, first_step.iloc[:1]]), points)
+    with pytest.raises(ValueError, match="not grid points"):
+        bsb_refine.first_step_results(first_step, points[1:])

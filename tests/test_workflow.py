@@ -30,6 +30,8 @@ STAGE_OUTPUTS = {
              "results/gait/checks.parquet"],
     "bsb": [f"results/bsb/{mode}_{direction}{kind}.parquet" for mode in ("single", "double")
             for direction in ("forward", "backward") for kind in ("", "_trajectories")],
+    "bsb_refine_points": [f"results/bsb/{mode}_{direction}_refine_points_{part}.parquet" for mode in ("single", "double")
+                          for direction in ("forward", "backward") for part in range(2)],  # smoke: 2 parts
     "bsb_refine": [f"results/bsb/{mode}_{direction}_refined{kind}.parquet" for mode in ("single", "double")
                    for direction in ("forward", "backward") for kind in ("", "_trajectories")],
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
@@ -177,8 +179,8 @@ def _bump_first_number(column):
 
 
 MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
-BSB = {"bsb", "bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows from them
-REFINED = {"bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # the refined NLPs and what follows
+BSB = {"bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows
+REFINED = BSB - {"bsb"}  # the refined NLPs and what follows from them
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
 
@@ -298,7 +300,8 @@ def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
     assert {p.parts[1] for p in upstream} == {"workspace"}
     for manifest in upstream:
         assert (workdir / manifest).read_text() == (smoke_run / manifest).read_text(), manifest
-    for out in [out for stage in ("bsb", "bsb_refine", "bsb_table", "bsb_convergence") for out in STAGE_OUTPUTS[stage]]:
+    for out in [out for stage in ("bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_convergence")
+                for out in STAGE_OUTPUTS[stage]]:
         expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
         drop = [c for c in TIMING_COLUMNS if c in expected]
         pd.testing.assert_frame_equal(resumed.drop(columns=drop), expected.drop(columns=drop))

@@ -283,9 +283,12 @@ def summary(comparison: pd.DataFrame) -> str:
 
 
 def _solved_with(config: dict) -> dict:
-    """The parts of a config that the BSB sweeps depend on (not the convergence study's or other stages')."""
+    """The parts of a config that the BSB results depend on (not the convergence study's, other stages'
+    or how many jobs the pipeline splits the refinement into)."""
     parts = {k: config[k] for k in ("tables", "physics", "model", "actuator", "workspace")}
-    return {**parts, "bsb": {k: v for k, v in config["bsb"].items() if k != "convergence"}}
+    bsb_config = {k: v for k, v in config["bsb"].items() if k != "convergence"}
+    bsb_config["refine"] = {k: v for k, v in bsb_config.get("refine", {}).items() if k != "parts"}
+    return {**parts, "bsb": bsb_config}
 
 
 def save(rows: pd.DataFrame, path: Path, info: dict) -> None:

@@ -18,6 +18,8 @@ each neighbour's refined solution, until no such start is left: a boundary varie
 and such a dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s
 from X = -0.28 m's solution; starting every point from both neighbours instead, measured on 126
 of those some 160 solves, took 1,772 s and gained more than 1e-4 m/s only at points below the chord).
+The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
+bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
 """
 from __future__ import annotations
 
@@ -132,6 +134,51 @@ def refine_points(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.n
     return results
 
 
+def part_indices(points: np.ndarray, sweep_rows: pd.DataFrame, parts: int, part: int) -> np.ndarray:
+    """The points (indices into `points`) whose refine_points step is part `part` of `parts` (stage
+    bsb_refine_points): the points the sweep balanced, in the order of `points`, dealt out in turn, so
+    that each part gets an equal share of the solves (the others need none)."""
+    balanced = np.flatnonzero(_sweep_at(points, sweep_rows)["status"].to_numpy() == "balanced")
+    return balanced[part::parts]
+
+
+FIRST_STEP_FIELDS = ["status", "v_extreme_mps", "best_start", "starts", "iterations", "solve_s", "return_statuses"]
+CHECK_FIELDS = ["max_violation", "worst_category", "final_vertical_reaction_N", "v_check_mps"]
+
+
+def first_step_table(points: np.ndarray, results: list[dict | None]) -> pd.DataFrame:
+    """The refine_points results (None: not refined, left out) as a table for first_step_results:
+    what continue_row and refined_rows use, the solution x as a list column (float64: read back
+    exactly) and the independent check's figures as check_<field> (the multipliers are not kept:
+    the refinement's later starts do not use them)."""
+    rows = []
+    for point, r in zip(points, results):
+        if r is not None:
+            check = r["check"] or {}
+            rows.append({"com_x_m": point[0], "com_y_m": point[1], **{k: r[k] for k in FIRST_STEP_FIELDS},
+                         "x": None if r["x"] is None else np.asarray(r["x"], float).tolist(),
+                         "checked": bool(check), **{f"check_{k}": check.get(k) for k in CHECK_FIELDS}})
+    columns = ["com_x_m", "com_y_m", *FIRST_STEP_FIELDS, "x", "checked", *(f"check_{k}" for k in CHECK_FIELDS)]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def first_step_results(table: pd.DataFrame, points: np.ndarray) -> list[dict | None]:
+    """The results of first_step_table (the tables of all parts concatenated) at `points`, None where
+    it has none; each point at most once."""
+    key = ["com_x_m", "com_y_m"]
+    if table.duplicated(key).any():
+        raise ValueError(f"points refined twice: {table.loc[table.duplicated(key), key].to_numpy().tolist()}")
+    at = pd.DataFrame(points, columns=key).reset_index().merge(table, on=key, how="inner")
+    if len(at) < len(table):
+        raise ValueError("refined points that are not grid points of this stage (run stage bsb_refine_points again)")
+    results: list[dict | None] = [None] * len(points)
+    for row in at.to_dict("records"):
+        check = {k: row[f"check_{k}"] for k in CHECK_FIELDS} if row["checked"] else None
+        x = None if row["x"] is None else np.asarray(row["x"], float)
+        results[row["index"]] = {**{k: row[k] for k in FIRST_STEP_FIELDS}, "x": x, "check": check}
+    return results
+
+
 def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
                  results: list[dict | None], log=None) -> list[dict | None]:
     """The refinement's steps along the row after refine_points (`results`, updated in place and
@@ -187,11 +234,7 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
                  check_points_per_interval: int, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     """One row per point (bsb.RESULT_COLUMNS): the refined result, or where there is none the
     sweep's row (`refined` False), with the sweep's outcome beside it (sweep_<column>)."""
-    key = ["com_x_m", "com_y_m"]
-    sweep = pd.DataFrame(points, columns=key).merge(sweep_rows, on=key, how="left", validate="one_to_one")
-    if sweep["status"].isna().any():
-        missing = sweep.loc[sweep["status"].isna(), key].to_numpy().tolist()
-        raise ValueError(f"the sweep's results lack the points {missing} (run stage bsb again)")
+    sweep = _sweep_at(points, sweep_rows)
     done = np.array([r is not None for r in results], bool)
     refined = result_rows(problem, points[done], direction_name, [r for r in results if r is not None],
                           check_points_per_interval)
@@ -202,6 +245,16 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
     for column in SWEEP_COLUMNS:
         table[f"sweep_{column}"] = sweep[column].to_numpy()
     return table
+
+
+def _sweep_at(points: np.ndarray, sweep_rows: pd.DataFrame) -> pd.DataFrame:
+    """The sweep's rows at `points`, in their order; an error if one is missing."""
+    key = ["com_x_m", "com_y_m"]
+    sweep = pd.DataFrame(points, columns=key).merge(sweep_rows, on=key, how="left", validate="one_to_one")
+    if sweep["status"].isna().any():
+        missing = sweep.loc[sweep["status"].isna(), key].to_numpy().tolist()
+        raise ValueError(f"the sweep's results lack the points {missing} (run stage bsb again)")
+    return sweep
 
 
 def refined_trajectories(problem: BSBProblem, points: np.ndarray, direction_name: str,

@@ -1,18 +1,29 @@
 # Stage bsb: balance stability boundaries (paper 000, Figures 11-12). One job per contact mode and
-# direction solves that row by continuation sweeps on the coarse sweep mesh (rule bsb) and one
-# re-solves each of its points on the mode's converged mesh from the sweep's solution (bsb_refine);
-# bsb_table joins both directions' refined results per mode, bsb_summary compares and draws,
-# bsb_convergence is the discretization study behind the converged meshes.
+# direction solves that row by continuation sweeps on the coarse sweep mesh (rule bsb); the points it
+# balanced are re-solved on the mode's converged mesh in bsb.refine.parts independent jobs
+# (bsb_refine_points: the sweep's and the static start), and one job per mode and direction continues
+# from them along the row (bsb_refine: outwards and the chord pass); bsb_table joins both directions'
+# refined results per mode, bsb_summary compares and draws, bsb_convergence is the discretization
+# study behind the converged meshes.
 
 BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
               "gear_ratio_data", "passive_torque"]
 DIRECTIONS = ["forward", "backward"]
 
 
+REFINE_PARTS = range(config["bsb"]["refine"]["parts"])
+
+
 def single_contact_first(wildcards):
     """Job priority: single contact's sweeps and refinements (the finer converged mesh, the paper run's
     longest chain) start before double contact's, so that no long job is left to run alone at the end."""
     return 1 if wildcards.mode == "single" else 0
+
+
+def row_ends_first(wildcards):
+    """Job priority of bsb_refine: above every other BSB job of its mode, as it goes along the row point
+    by point, on one core, and the tables wait for it."""
+    return single_contact_first(wildcards) + 2
 
 
 def bsb_setup_params(*without):
@@ -49,12 +60,38 @@ rule bsb:
         "../../scripts/bsb.py"
 
 
-rule bsb_refine:
+rule bsb_refine_points:
     input:
         **{name: table(name) for name in BSB_TABLES},
         grid="results/workspace/{mode}_grid.parquet",
         results=rules.bsb.output.results,
         trajectories=rules.bsb.output.trajectories,
+    output:
+        results=report("results/bsb/{mode}_{direction}_refine_points_{part}.parquet", caption="../report/bsb.rst",
+                       category="BSB", subcategory="{mode} {direction}"),
+        manifest="results/bsb/MANIFEST.{mode}_{direction}_refine_points_{part}.sha256",
+    wildcard_constraints:
+        mode="single|double",
+        direction="forward|backward",
+        part=r"\d+",
+    params:
+        code=code_hash("bsb_refine_points"),
+        setup=bsb_setup_params("convergence"),
+    priority: single_contact_first
+    log:
+        "logs/bsb_refine_points_{mode}_{direction}_{part}.log",
+    benchmark:
+        "logs/bsb_refine_points_{mode}_{direction}_{part}.benchmark.tsv"
+    script:
+        "../../scripts/bsb_refine_points.py"
+
+
+rule bsb_refine:
+    input:
+        **{name: table(name) for name in BSB_TABLES},
+        grid="results/workspace/{mode}_grid.parquet",
+        results=rules.bsb.output.results,
+        first_step=expand("results/bsb/{{mode}}_{{direction}}_refine_points_{part}.parquet", part=REFINE_PARTS),
     output:
         results=report("results/bsb/{mode}_{direction}_refined.parquet", caption="../report/bsb.rst",
                        category="BSB", subcategory="{mode} {direction}"),
@@ -67,7 +104,7 @@ rule bsb_refine:
     params:
         code=code_hash("bsb_refine"),
         setup=bsb_setup_params("convergence"),
-    priority: single_contact_first
+    priority: row_ends_first
     log:
         "logs/bsb_refine_{mode}_{direction}.log",
     benchmark:

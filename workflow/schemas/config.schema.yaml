@@ -568,6 +568,15 @@ properties:
               limit, unlike this one, does not depend on the machine's load); a solve that hits it is a solver_failure.
             unit: s
             default: 300
+          parts:
+            type: integer
+            minimum: 1
+            maximum: 1000
+            description: 'Jobs per contact mode and direction for the refinement''s first step (stage
+              bsb_refine_points): the points the sweep balanced are dealt out in turn, each part solved
+              in its own job, so that both cores stay busy; the results do not depend on it.'
+            unit: '-'
+            default: 4
       convergence:
         type: object
         description: The discretization study (stage bsb_convergence, results/bsb/convergence.parquet).
