@@ -37,6 +37,7 @@ STAGE_OUTPUTS = {
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
                     "results/bsb/paper_vs_ours.parquet"],
+    "bsb_convergence_point": ["results/bsb/convergence_0.parquet"],  # smoke: one study point
     "bsb_convergence": ["results/bsb/convergence.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
     "shaping_gaits": ["results/shaping/gaits.parquet", "results/shaping/orbits.parquet"],
@@ -179,7 +180,8 @@ def _bump_first_number(column):
 
 
 MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
-BSB = {"bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_summary", "bsb_convergence"}  # every NLP and what follows
+CONVERGENCE = {"bsb_convergence_point", "bsb_convergence"}
+BSB = {"bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_summary"} | CONVERGENCE  # every NLP and what follows
 REFINED = BSB - {"bsb"}  # the refined NLPs and what follows from them
 SUMMARY = {"bsb_summary"}  # the gait against the BSBs
 SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
@@ -203,7 +205,7 @@ def compare_if_upstream(stages: set) -> set:
      {WORKSPACE, GAIT} | BSB),
     ("config/smoke.yaml", lambda t: t.replace("check_points_per_interval: 20", "check_points_per_interval: 21"), BSB),
     ("config/smoke.yaml", lambda t: t.replace("{horizon_s: 2.0, intervals: 6, points_per_interval: 6",
-                                              "{horizon_s: 2.0, intervals: 6, points_per_interval: 5"), {"bsb_convergence"}),
+                                              "{horizon_s: 2.0, intervals: 6, points_per_interval: 5"), CONVERGENCE),
     ("config/smoke.yaml", lambda t: t.replace("  refine:\n", "  refine:\n    max_wall_time_s: 100\n"), REFINED),
     ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
     ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
@@ -300,7 +302,8 @@ def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
     assert {p.parts[1] for p in upstream} == {"workspace"}
     for manifest in upstream:
         assert (workdir / manifest).read_text() == (smoke_run / manifest).read_text(), manifest
-    for out in [out for stage in ("bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_convergence")
+    for out in [out for stage in ("bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_convergence_point",
+                                  "bsb_convergence")
                 for out in STAGE_OUTPUTS[stage]]:
         expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
         drop = [c for c in TIMING_COLUMNS if c in expected]

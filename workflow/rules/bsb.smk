@@ -3,8 +3,8 @@
 # balanced are re-solved on the mode's converged mesh in bsb.refine.parts independent jobs
 # (bsb_refine_points: the sweep's and the static start), and one job per mode and direction continues
 # from them along the row (bsb_refine: outwards and the chord pass); bsb_table joins both directions'
-# refined results per mode, bsb_summary compares and draws, bsb_convergence is the discretization
-# study behind the converged meshes.
+# refined results per mode, bsb_summary compares and draws; bsb_convergence_point solves the
+# discretization study behind the converged meshes at one of its points, bsb_convergence joins them.
 
 BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
               "gear_ratio_data", "passive_torque"]
@@ -163,15 +163,38 @@ rule bsb_summary:
         "../../scripts/bsb_summary.py"
 
 
-rule bsb_convergence:
+def convergence_mode(wildcards):
+    return config["bsb"]["convergence"]["points"][int(wildcards.point)]["mode"]
+
+
+rule bsb_convergence_point:
     input:
         **{name: table(name) for name in BSB_TABLES},
-        single_grid="results/workspace/single_grid.parquet",
-        double_grid="results/workspace/double_grid.parquet",
-        single_sweep=expand("results/bsb/single_{direction}_trajectories.parquet", direction=DIRECTIONS),
-        double_sweep=expand("results/bsb/double_{direction}_trajectories.parquet", direction=DIRECTIONS),
-        single_refined="results/bsb/single_trajectories.parquet",
-        double_refined="results/bsb/double_trajectories.parquet",
+        grid=lambda wc: f"results/workspace/{convergence_mode(wc)}_grid.parquet",
+        sweep=lambda wc: expand("results/bsb/{mode}_{direction}_trajectories.parquet", mode=convergence_mode(wc),
+                                direction=DIRECTIONS),
+        refined=lambda wc: f"results/bsb/{convergence_mode(wc)}_trajectories.parquet",
+    output:
+        table=report("results/bsb/convergence_{point}.parquet", caption="../report/bsb_convergence.rst",
+                     category="BSB"),
+        manifest="results/bsb/MANIFEST.convergence_{point}.sha256",
+    wildcard_constraints:
+        point=r"\d+",
+    params:
+        code=code_hash("bsb_convergence_point"),
+        setup=bsb_setup_params(),
+    log:
+        "logs/bsb_convergence_point_{point}.log",
+    benchmark:
+        "logs/bsb_convergence_point_{point}.benchmark.tsv"
+    script:
+        "../../scripts/bsb_convergence_point.py"
+
+
+rule bsb_convergence:
+    input:
+        points=expand("results/bsb/convergence_{point}.parquet",
+                      point=range(len(config["bsb"]["convergence"]["points"]))),
     output:
         table=report("results/bsb/convergence.parquet", caption="../report/bsb_convergence.rst", category="BSB"),
         figure_pdf=report("results/figures/bsb_convergence.pdf", caption="../report/bsb_convergence.rst",
@@ -181,10 +204,7 @@ rule bsb_convergence:
         manifest="results/bsb/MANIFEST.convergence.sha256",
     params:
         code=code_hash("bsb_convergence"),
-        setup=bsb_setup_params(),
     log:
         stage_log("bsb_convergence"),
-    benchmark:
-        "logs/bsb_convergence.benchmark.tsv"
     script:
         "../../scripts/bsb_convergence.py"
