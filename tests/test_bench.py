@@ -1,5 +1,7 @@
 """The benchmark (issue 4, item 8): its envelope comparison on hand-built rows, and the baseline
 resuming after a kill."""
+import copy
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -98,3 +100,14 @@ def test_tasks_run_by_priority_and_hand_out_the_tasks_they_make_possible(workers
     assert sorted(ran) == ["a", "b", "c", "d"]
     if workers == 1:
         assert ran == ["a", "d", "b", "c"]
+
+
+def test_runs_compare_across_configs_that_differ_only_in_how_the_pipeline_splits_its_jobs():
+    """bench._solved_with, which decides whether a stored baseline and a method run may be compared:
+    bsb.refine.parts (jobs, not results) and the convergence study do not count, a mesh does."""
+    parts, mesh, study = (copy.deepcopy(CONFIG) for _ in range(3))
+    parts["bsb"]["refine"]["parts"] = CONFIG["bsb"]["refine"]["parts"] + 3
+    mesh["bsb"]["refine"]["single"]["intervals"] += 1
+    study["bsb"]["convergence"]["relative_change"] *= 2
+    assert bench._solved_with(parts) == bench._solved_with(CONFIG) == bench._solved_with(study)
+    assert bench._solved_with(mesh) != bench._solved_with(CONFIG)
