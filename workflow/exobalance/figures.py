@@ -107,6 +107,10 @@ def joint_trajectories(trajectories, names) -> plt.Figure:
 
 
 BSB_STYLES = {"single": ("tab:blue", "single contact"), "double": ("tab:orange", "double contact")}
+# a grid point-direction that is not balanced: its outcome's marker on the axis, a forward one just
+# above it, a backward one just below
+UNBALANCED_MARKERS = {"no_balanced_state": ("o", "no balanced state"), "solver_failure": ("x", "solver failure")}
+UNBALANCED_OFFSET_MPS = 0.07
 
 
 def _bsb_band(ax, env, mode):
@@ -117,22 +121,32 @@ def _bsb_band(ax, env, mode):
     for direction, marker in (("forward", "^"), ("backward", "v")):
         solved = env[env[f"{direction}_status"] == "balanced"]
         ax.plot(solved["com_x_m"], solved[f"v_{direction}_mps"], marker, ms=3, color=color, lw=1, ls="-")
-        failed = env[env[f"{direction}_status"] == "solver_failure"]
-        ax.plot(failed["com_x_m"], np.zeros(len(failed)), "x", color=color, ms=5,
-                label=f"{label}: solver failure ({direction})" if len(failed) else None)
+    for status, (marker, outcome) in UNBALANCED_MARKERS.items():
+        points = [(env[env[f"{direction}_status"] == status]["com_x_m"], sign * UNBALANCED_OFFSET_MPS)
+                  for direction, sign in (("forward", 1.0), ("backward", -1.0))]
+        x = np.concatenate([xs.to_numpy() for xs, _ in points])
+        v = np.concatenate([np.full(len(xs), offset) for xs, offset in points])
+        ax.plot(x, v, marker, color=color, ms=5, mfc="none",
+                label=f"{label}: {outcome}" if len(x) else None)
 
 
-def _state_axes(ax, title, legend_loc):
+def _state_axes(ax, title):
+    """Axis line, labels and the legend below the axes (the BSB bands fill the state space)."""
     ax.axhline(0, color="0.5", lw=0.6)
     ax.set(xlabel="COM X (m)", title=title)
-    ax.legend(fontsize=7, loc=legend_loc)
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
+
+
+def _unbalanced_note(fig):
+    fig.text(0.5, 0.005, "markers on the zero line: grid points not balanced (forward just above the line, "
+             "backward just below)", ha="center", va="bottom", fontsize=7)
 
 
 def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | None = None) -> plt.Figure:
     """Figure 11: single and double contact BSBs in the X state space (COM X, COM X velocity), the
     workspace X limits of the row and the base of support; dotted, the coarse sweep's boundary
     (`sweep_envs`) that the converged mesh refines."""
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6.0), sharey=True)
     support = {"single": (-geometry.heel_a, geometry.toe_b), "double": (geometry.metatarsal_x, geometry.toe_b)}
     for ax, mode in zip(axes, ("single", "double")):
         _bsb_band(ax, envs[mode], mode)
@@ -148,25 +162,27 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | 
             ax.axvline(x, color=BSB_STYLES[mode][0], ls="--", lw=1)
         ax.axvline(np.nan, color="0.3", ls="--", lw=1, label="workspace X limits")
         ax.axvspan(*support[mode], color="0.8", alpha=0.6, label="base of support")
-        _state_axes(ax, f"{BSB_STYLES[mode][1]} (paper 000, Figure 11)", "upper right")
+        _state_axes(ax, f"{BSB_STYLES[mode][1]} (paper 000, Figure 11)")
     axes[0].set_ylabel("COM X velocity (m/s)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _unbalanced_note(fig)
     return fig
 
 
 def gait_against_bsb(envs: dict, com) -> plt.Figure:
     """Figure 12: the gait's COM state trajectory, transfer against the double contact BSB and
     swing against the single contact BSB, with each phase's start and end."""
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6.0), sharey=True)
     for ax, (phase, mode) in zip(axes, (("transfer", "double"), ("swing", "single"))):
         _bsb_band(ax, envs[mode], mode)
         part = com[com["phase"] == phase]
         ax.plot(part["com_x_m"], part["com_vx_mps"], color="k", lw=2, label=f"COM, {phase}")
         ax.plot(part["com_x_m"].iloc[0], part["com_vx_mps"].iloc[0], "o", color="tab:green", ms=7, label="start")
         ax.plot(part["com_x_m"].iloc[-1], part["com_vx_mps"].iloc[-1], "s", color="tab:red", ms=7, label="end")
-        _state_axes(ax, f"{phase} against the {BSB_STYLES[mode][1]} BSB (paper 000, Figure 12)", "upper left")
+        _state_axes(ax, f"{phase} against the {BSB_STYLES[mode][1]} BSB (paper 000, Figure 12)")
     axes[0].set_ylabel("COM X velocity (m/s)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _unbalanced_note(fig)
     return fig
 
 
