@@ -1,5 +1,6 @@
 """Paper 002's biped: M, C, N from one symbolic derivation, checked independently (finite differences
 of positions and energies, skew symmetry, energy balance along a simulated phase), impacts, relabelling."""
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -169,3 +170,31 @@ def test_contact_multipliers_are_eq_13(model, impedance):
             expected = w @ (-a @ m_inv @ model.bias(q, qd, phase.chart)) + w @ a @ m_inv @ tau
             np.testing.assert_allclose(ev["multipliers"], expected, rtol=1e-7, atol=1e-6)
             assert np.abs(ev["xdot"][8:8 + phase.n_constraints]).max() == 0.0  # A qdd = 0
+
+
+def test_the_ode_solvers_state_rate_is_casadis_own_evaluation_of_the_closed_loop(model, impedance):
+    """The compiled closed loop, and its state rate through the function buffer, give CasADi's own
+    (virtual machine) evaluation of the symbolic closed loop bit for bit; each call a new array."""
+    shaping = Shaping(1.2, 0.9)
+    walker = walking.Walker(model, impedance, shaping)
+    for phase in walking.PHASES:
+        symbolic = walking.closed_loop_function(model, impedance, phase)
+        rhs = walker._rhs(phase)
+        for q, qd in random_states(3):
+            x = np.r_[q, qd]
+            expected = [np.asarray(v).ravel() for v in symbolic(x, shaping.kappa, shaping.mu)]
+            compiled = [np.asarray(v).ravel() for v in walker.closed_loop[phase.name](x, shaping.kappa, shaping.mu)]
+            for a, b in zip(compiled, expected):
+                np.testing.assert_array_equal(a, b)
+            first = rhs(0.0, x)
+            second = rhs(0.0, -x)
+            np.testing.assert_array_equal(first, expected[0])  # not overwritten by the second call
+            assert np.abs(second - first).max() > 0.0
+
+
+def test_a_buffered_call_needs_one_dense_output():
+    x = ca.SX.sym("x", 2)
+    with pytest.raises(ValueError, match="one dense output"):
+        walking.BufferedCall(ca.Function("two", [x], [x, x]))
+    with pytest.raises(ValueError, match="one dense output"):
+        walking.BufferedCall(ca.Function("sparse", [x], [ca.SX(2, 1)]))

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import codegen
 from .biped import N_Q, Biped, Impedance
 from .shaping import B, Shaping, diagnostics, exoskeleton_torque
 
@@ -94,6 +95,36 @@ def closed_loop_function(biped: Biped, impedance: Impedance, phase: Phase) -> ca
                        ["x", "kappa", "mu"], ["xdot", "multipliers", "human", "exo"], {"cse": True})
 
 
+def state_rate_function(closed_loop: ca.Function, phase: Phase) -> ca.Function:
+    """(x, kappa, mu) -> xdot of a phase's closed loop alone: what the ODE solver calls."""
+    x, kappa, mu = ca.SX.sym("x", 2 * N_Q), ca.SX.sym("kappa"), ca.SX.sym("mu")
+    return ca.Function(f"state_rate_{phase.name}", [x, kappa, mu], [ca.densify(closed_loop(x, kappa, mu)[0])],
+                       {"cse": True})
+
+
+class BufferedCall:
+    """Repeated calls of a Function of dense vector inputs and one dense output through CasADi's
+    function buffer: about 1 us a call of a compiled function instead of some 25 us through
+    Function.__call__, whose argument and result conversions dominate a small function (measured
+    on the walker's closed loop; an ODE solver calls it some 10,000 times a step)."""
+
+    def __init__(self, function: ca.Function):
+        if function.n_out() != 1 or not function.sparsity_out(0).is_dense():
+            raise ValueError(f"{function.name()}: a buffered call needs one dense output")
+        self._inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._output = np.zeros(function.nnz_out(0))
+        self._buffer, self._evaluate = function.buffer()
+        for i, array in enumerate(self._inputs):
+            self._buffer.set_arg(i, memoryview(array))
+        self._buffer.set_res(0, memoryview(self._output))
+
+    def __call__(self, *args) -> np.ndarray:
+        for array, value in zip(self._inputs, args):
+            array[:] = value
+        self._evaluate()
+        return self._output.copy()  # a new array: callers such as an ODE solver keep it
+
+
 class Walker:
     """The biped with human impedance and an energy-shaping exoskeleton; `shaping` may be changed
     between steps (the compiled dynamics take kappa and mu as inputs)."""
@@ -102,7 +133,13 @@ class Walker:
                  options: SimulationOptions = SimulationOptions()):
         self.biped, self.impedance, self.shaping, self.options = biped, impedance, shaping, options
         self.joint_inertia = biped.joint_rotational_inertia
-        self.closed_loop = {phase.name: closed_loop_function(biped, impedance, phase) for phase in PHASES}
+        # compiled (the same arithmetic: the steps are bit for bit those of CasADi's own evaluation),
+        # the state rate called through a buffer: a step 2.xx times faster
+        loops = {phase.name: closed_loop_function(biped, impedance, phase) for phase in PHASES}
+        rates = [state_rate_function(loops[phase.name], phase) for phase in PHASES]
+        compiled = codegen.compile_functions([*loops.values(), *rates], "walker")
+        self.closed_loop = {name: compiled[loop.name()] for name, loop in loops.items()}
+        self._state_rate = {phase.name: BufferedCall(compiled[rate.name()]) for phase, rate in zip(PHASES, rates)}
 
     # --- dynamics -----------------------------------------------------------------------------
     def evaluate(self, q, qd, phase: Phase) -> dict:
@@ -131,10 +168,10 @@ class Walker:
         return normal, tangential, cop
 
     def _rhs(self, phase: Phase):
-        function, kappa, mu = self.closed_loop[phase.name], self.shaping.kappa, self.shaping.mu
+        state_rate, kappa, mu = self._state_rate[phase.name], self.shaping.kappa, self.shaping.mu
 
         def rhs(_t, x):
-            return np.asarray(function(x, kappa, mu)[0]).ravel()
+            return state_rate(x, kappa, mu)
         return rhs
 
     # --- events -------------------------------------------------------------------------------
