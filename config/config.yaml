@@ -93,6 +93,7 @@ bsb:
     max_iterations: 1000
     max_wall_time_s: 300
     parts: 4
+    rest_start_modes: [single]
   convergence:
     points:
     - {mode: single, com_x_m: 0.14, direction: forward}

@@ -414,10 +414,17 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     problem = nlps.near
     results = bsb_refine.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
     assert results[0]["return_statuses"].startswith("sweep:") and ";static:" in results[0]["return_statuses"]
+    assert ";rest:" in results[0]["return_statuses"]  # the paper config: single contact's rest start
     assert results[0]["status"] == "balanced" and results[0]["check"]["max_violation"] <= 1.0
     static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.static_start(reach[0]), None)],
                              setup.tolerances, 20)
     assert static["status"] == "balanced" and results[0]["v_extreme_mps"] >= static["v_extreme_mps"] - 1e-9
+    end = bsb_refine.stored_final_configuration(problem, trajectories, "forward", points[0])
+    np.testing.assert_allclose(end, sweep_problem.states(sweep_results[0]["x"], np.array([SWEEP.horizon]))[0][-1],
+                               atol=1e-12)  # the sweep optimum's state at t_f
+    rest = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("rest", nlps.cold.static_start(end), None)],
+                           setup.tolerances, 20)
+    assert rest["status"] == "balanced" and results[0]["v_extreme_mps"] >= rest["v_extreme_mps"] - 1e-9
     assert results[1]["return_statuses"].startswith("neighbour:") and results[1]["status"] == "no_balanced_state"
     assert results[2] is None
     table = bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows)
@@ -445,8 +452,9 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     fallback = bsb_refine.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
     assert fallback["return_statuses"].startswith("sweep:error: crash:0;static:")
-    assert fallback["status"] == "balanced" and fallback["best_start"] == static["best_start"]
-    assert fallback["v_extreme_mps"] == pytest.approx(static["v_extreme_mps"], rel=1e-9)
+    best = max((static, rest), key=lambda r: r["v_extreme_mps"])
+    assert fallback["status"] == "balanced" and fallback["best_start"] == best["best_start"]
+    assert fallback["v_extreme_mps"] == pytest.approx(best["v_extreme_mps"], rel=1e-9)
 
 
 def test_below_chord_finds_points_under_their_neighbours_chord():
@@ -500,6 +508,35 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
     assert sorted(calls[8:]) == [("chord", 1, 0), ("chord", 1, 2)]
     assert results[1]["v_extreme_mps"] == (0.97 if gain else 0.5)
     assert results[1]["best_start"] == ("chord" if gain else "sweep") and results[1]["starts"] == 4
+
+
+def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_counts_if_better(monkeypatch):
+    """refine_points with the rest start (stubbed solver): after the sweep's and the static start, a
+    third cold start, the static trajectory at the stored sweep solution's final configuration; kept
+    where it is better (X = 0.02 m), not where it is worse (X = 0) or fails (X = 0.04 m)."""
+    calls = []
+
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
+        (name, x0, _), = starts
+        i = int(round(point[0] / 0.02))
+        calls.append((name, i, float(x0[0])))
+        v = {"sweep": 0.8, "static": 0.7, "rest": [0.75, 0.9, np.nan][i]}[name]
+        return {"status": "solver_failure" if np.isnan(v) else "balanced", "v_extreme_mps": v, "x": np.array([i]),
+                "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
+
+    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([0.0]))
+    monkeypatch.setattr(bsb_refine, "stored_final_configuration",
+                        lambda problem, traj, d, point: np.array([100.0 + round(point[0] / 0.02)]))
+    problem = _Stub(static_start=lambda q: np.array([q[0] + 0.5]))  # marks the configuration it starts at
+    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(3)])
+    reach = np.array([[10.0 + i] for i in range(3)])
+    results = bsb_refine.refine_points(setup, bsb_refine.RefineNLPs(problem, problem, rest_start=True), SWEEP,
+                                       points, reach, "forward", None, range(3))
+    assert calls == [c for i in range(3) for c in (("sweep", i, 0.0), ("static", i, 10.5 + i), ("rest", i, 100.5 + i))]
+    assert [r["best_start"] for r in results] == ["sweep", "rest", "sweep"]
+    assert [r["v_extreme_mps"] for r in results] == [0.8, 0.9, 0.8] and all(r["starts"] == 3 for r in results)
 
 
 @pytest.mark.parametrize("step, retries", [(5e-5, 0), (5e-4, 2)])

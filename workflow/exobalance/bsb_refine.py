@@ -46,15 +46,10 @@ def stored_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame,
     """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows
     of solutions on `mesh`, at its collocation times) projected on `problem`; None if there is none.
     On `mesh` itself the fit recovers the solution's decision variables exactly."""
-    if trajectories.empty:  # (a sweep that kept no trajectory writes a table without the state columns)
+    rows = _stored_rows(problem, trajectories, direction, point)
+    if rows is None:
         return None
-    rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
-                        & np.isclose(trajectories["com_x_m"], point[0]) & np.isclose(trajectories["com_y_m"], point[1])
-                        & (trajectories["status"] == "balanced")]
-    if rows.empty:
-        return None
-    rows = rows.sort_values("t_s")
-    Q = rows[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+    Q = rows[STATE_COLUMNS].to_numpy()
     basis = mesh.basis(rows["t_s"].to_numpy())
     u = mesh.spline(np.linalg.lstsq(basis, np.array([problem.coordinates(q) for q in Q]), rcond=None)[0])
     w = None
@@ -62,6 +57,27 @@ def stored_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame,
         wrench = rows[["trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm"]].to_numpy()
         w = mesh.spline(np.linalg.lstsq(basis, wrench, rcond=None)[0])
     return _fit(problem, u, w, mesh.horizon)
+
+
+def stored_final_configuration(problem: BSBProblem, trajectories: pd.DataFrame, direction: str,
+                               point) -> np.ndarray | None:
+    """The configuration q (6) in which the stored balanced solution at (direction, COM point) comes
+    to rest (its state at t_f); None if there is none."""
+    rows = _stored_rows(problem, trajectories, direction, point)
+    return None if rows is None else rows[STATE_COLUMNS].to_numpy()[-1]
+
+
+STATE_COLUMNS = [f"theta_{k}_rad" for k in range(2, 8)]
+
+
+def _stored_rows(problem: BSBProblem, trajectories: pd.DataFrame, direction: str, point) -> pd.DataFrame | None:
+    """The rows of the stored balanced solution at (direction, COM point), by time; None if none."""
+    if trajectories.empty:  # (a sweep that kept no trajectory writes a table without the state columns)
+        return None
+    rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
+                        & np.isclose(trajectories["com_x_m"], point[0]) & np.isclose(trajectories["com_y_m"], point[1])
+                        & (trajectories["status"] == "balanced")]
+    return None if rows.empty else rows.sort_values("t_s")
 
 
 def _fit(problem: BSBProblem, u, w, horizon: float) -> np.ndarray:
@@ -94,14 +110,16 @@ def near_start_options(bsb: dict, limits: dict) -> dict:
 class RefineNLPs:
     """The NLP on a converged mesh, built twice: IPOPT's options are fixed when it is built."""
     near: BSBProblem  # for starts near an optimum (near_start_options)
-    cold: BSBProblem  # for the static start: the sweep's adaptive barrier
+    cold: BSBProblem  # for the static starts: the sweep's adaptive barrier
+    rest_start: bool = False  # also the static start at the sweep optimum's final configuration
 
 
 def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
     """The refinement's NLPs on the converged mesh, with its iteration and time limits (bsb.refine)."""
     mesh, limits = refined_mesh(bsb, mode), bsb["refine"]
     cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
-    return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold))
+    return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold),
+                      mode in limits["rest_start_modes"])
 
 
 CHORD_RETRY_MIN_GAIN_MPS = 1e-4
@@ -123,14 +141,20 @@ def refine_points(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.n
                   direction_name: str, trajectories: pd.DataFrame, indices, log=None) -> list[dict | None]:
     """The refinement's first step at the row's points `indices`, each independent of the others (so
     they may be solved in any order or process): at every point the sweep balanced, from the sweep's
-    solution ('sweep') and from the static configuration ('static'), the better kept; None elsewhere."""
+    solution ('sweep'), from the static configuration ('static') and, if nlps.rest_start, from rest
+    in the configuration the sweep's solution ends in ('rest'), the best kept; None elsewhere.
+    The rest start is cold: the finer mesh's optimum near the sweep's end pose is often a better one
+    than the sweep's start, kept near its coarse path by the small barrier, reaches."""
     results: list[dict | None] = [None] * len(points)
     for i in indices:
         x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, points[i])
         if x0 is not None:
             _solve(setup, nlps.near, points, i, direction_name, ("sweep", x0, None), results, log)
-            _solve(setup, nlps.cold, points, i, direction_name, ("static", nlps.cold.static_start(reach[i]), None),
-                   results, log)
+            static = [("static", reach[i])]
+            if nlps.rest_start:
+                static.append(("rest", stored_final_configuration(nlps.near, trajectories, direction_name, points[i])))
+            for name, q in static:
+                _solve(setup, nlps.cold, points, i, direction_name, (name, nlps.cold.static_start(q), None), results, log)
     return results
 
 

@@ -577,6 +577,18 @@ properties:
               in its own job, so that both cores stay busy; the results do not depend on it.'
             unit: '-'
             default: 4
+          rest_start_modes:
+            type: array
+            description: 'Contact modes whose refinement also solves each point cold from the rest
+              configuration its sweep optimum ends in (start rest): measured on the paper run, better
+              optima at 24 of 57 single contact point-directions (up to 0.025 m/s), none in double contact,
+              where 6 of its 18 such starts ran into the iteration limit.'
+            unit: '-'
+            default: [single]
+            uniqueItems: true
+            items:
+              type: string
+              enum: [single, double]
       convergence:
         type: object
         description: The discretization study (stage bsb_convergence, results/bsb/convergence.parquet).
