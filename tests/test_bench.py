@@ -102,12 +102,19 @@ def test_tasks_run_by_priority_and_hand_out_the_tasks_they_make_possible(workers
         assert ran == ["a", "d", "b", "c"]
 
 
-def test_runs_compare_across_configs_that_differ_only_in_how_the_pipeline_splits_its_jobs():
+def test_runs_compare_across_configs_that_differ_only_in_the_methods_jobs_and_starts():
     """bench._solved_with, which decides whether a stored baseline and a method run may be compared:
-    bsb.refine.parts (jobs, not results) and the convergence study do not count, a mesh does."""
-    parts, mesh, study = (copy.deepcopy(CONFIG) for _ in range(3))
+    bsb.refine.parts (jobs, not results), the method's rest start modes (not used by the baseline;
+    also a config without the key, as before it existed) and the convergence study do not count,
+    a mesh or the iteration limit does."""
+    parts, rest, no_rest_key, mesh, limit, study = (copy.deepcopy(CONFIG) for _ in range(6))
     parts["bsb"]["refine"]["parts"] = CONFIG["bsb"]["refine"]["parts"] + 3
+    rest["bsb"]["refine"]["rest_start_modes"] = ["single", "double"]
+    del no_rest_key["bsb"]["refine"]["rest_start_modes"]
     mesh["bsb"]["refine"]["single"]["intervals"] += 1
+    limit["bsb"]["refine"]["max_iterations"] += 1
     study["bsb"]["convergence"]["relative_change"] *= 2
-    assert bench._solved_with(parts) == bench._solved_with(CONFIG) == bench._solved_with(study)
+    same = [bench._solved_with(c) for c in (parts, rest, no_rest_key, study)]
+    assert all(s == bench._solved_with(CONFIG) for s in same)
     assert bench._solved_with(mesh) != bench._solved_with(CONFIG)
+    assert bench._solved_with(limit) != bench._solved_with(CONFIG)

@@ -282,12 +282,19 @@ def summary(comparison: pd.DataFrame) -> str:
             f"smaller at {int(smaller.sum())} points, not balanced where the baseline is at {int(lost.sum())} points")
 
 
+# bsb.refine keys that are not part of the problem both runs solve: how many jobs the pipeline
+# splits the refinement into, and which modes the method adds its rest start in (the baseline has
+# one cold start whatever they say)
+METHOD_ONLY_REFINE_KEYS = ("parts", "rest_start_modes")
+
+
 def _solved_with(config: dict) -> dict:
-    """The parts of a config that the BSB results depend on (not the convergence study's, other stages'
-    or how many jobs the pipeline splits the refinement into)."""
+    """The parts of a config that the BSB problems depend on (not the convergence study's, other
+    stages' or METHOD_ONLY_REFINE_KEYS)."""
     parts = {k: config[k] for k in ("tables", "physics", "model", "actuator", "workspace")}
     bsb_config = {k: v for k, v in config["bsb"].items() if k != "convergence"}
-    bsb_config["refine"] = {k: v for k, v in bsb_config.get("refine", {}).items() if k != "parts"}
+    bsb_config["refine"] = {k: v for k, v in bsb_config.get("refine", {}).items()
+                            if k not in METHOD_ONLY_REFINE_KEYS}
     return {**parts, "bsb": bsb_config}
 
 

@@ -431,10 +431,12 @@ def guarded_solve(problem: BSBProblem, *args) -> dict:
 
 
 def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
-                tolerances, check_points_per_interval: int) -> dict:
+                tolerances, check_points_per_interval: int, incumbent: float = -np.inf) -> dict:
     """Solve from each start (name, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
-    points), it is solved once more from itself with the retry margins (start 'retry').
+    points) and its d * v exceeds `incumbent` (d * v of the point's best balanced result from
+    earlier solves), it is solved once more from itself with the retry margins (start 'retry'):
+    the retry's tighter bounds lower v, so below the incumbent it cannot win.
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
@@ -457,7 +459,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
+    if (problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0
+            and optimum["v"] * direction > incumbent):
         attempt("retry", optimum["x"], optimum["multipliers"], retry=True)
     passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
@@ -491,13 +494,18 @@ def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndar
                 starts.append(("neighbour", previous["x"], previous["multipliers"]))
             if starts:
                 result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
-                                     check_points_per_interval)
+                                     check_points_per_interval, balanced_speed(results.get(i), direction))
                 results[i] = better_result(results[i], result, direction) if i in results else result
             previous = results[i]
             if log and starts:
                 log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
                     f"v={results[i]['v_extreme_mps']:.4f} ({results[i]['iterations']} it, {results[i]['solve_s']:.2f} s)")
     return [results[i] for i in range(len(points))]
+
+
+def balanced_speed(result: dict | None, direction: float) -> float:
+    """d * v_extreme of a balanced result, -inf for any other or none (solve_point's incumbent)."""
+    return direction * result["v_extreme_mps"] if result is not None and result["status"] == "balanced" else -np.inf
 
 
 def better_result(a: dict, b: dict, direction: float) -> dict:
