@@ -165,7 +165,8 @@ def test_an_optimum_that_fails_the_check_is_retried_only_if_it_beats_the_points_
     """solve_point on a stubbed solver and check: the only optimum (d * v = 0.6 m/s) fails the check;
     with no incumbent or a lower one (0.5) it is retried (and the passing retry is balanced), with
     an incumbent at or above it (0.6, 0.7: the retry's tighter bounds can only lower v) it is not,
-    and the point is a solver failure of this call (the caller keeps its incumbent)."""
+    and the point is a solver failure of this call (the caller keeps its incumbent), the skipped retry
+    marked in return_statuses."""
     def guarded_solve(problem, point, d, x0, multipliers, retry):
         v = direction * (0.55 if retry else 0.6)
         return {"success": True, "v": v, "x": np.array([v]), "multipliers": None, "return_status": "Solve_Succeeded",
@@ -178,7 +179,8 @@ def test_an_optimum_that_fails_the_check_is_retried_only_if_it_beats_the_points_
     starts = [("static", np.zeros(1), None)]
     for incumbent, retried in [(-np.inf, True), (0.5, True), (0.6, False), (0.7, False)]:
         result = bsb.solve_point(problem, None, np.zeros(2), direction, starts, TOLERANCES, 10, incumbent)
-        assert ("retry:" in result["return_statuses"]) == retried and result["starts"] == 1 + retried
+        assert ("retry:Solve_Succeeded" in result["return_statuses"]) == retried and result["starts"] == 1 + retried
+        assert result["return_statuses"].endswith("retry:not_solved_below_incumbent:0") != retried
         assert result["status"] == ("balanced" if retried else "solver_failure")
         if retried:
             assert result["best_start"] == "retry" and result["v_extreme_mps"] == direction * 0.55

@@ -430,13 +430,17 @@ def guarded_solve(problem: BSBProblem, *args) -> dict:
     return result
 
 
+RETRY_BELOW_INCUMBENT = "not_solved_below_incumbent"  # return_statuses' mark of a retry solve_point skipped
+
+
 def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
                 tolerances, check_points_per_interval: int, incumbent: float = -np.inf) -> dict:
     """Solve from each start (name, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
     points) and its d * v exceeds `incumbent` (d * v of the point's best balanced result from
-    earlier solves), it is solved once more from itself with the retry margins (start 'retry'):
-    the retry's tighter bounds lower v, so below the incumbent it cannot win.
+    earlier solves), it is solved once more from itself with the retry margins (start 'retry'); a
+    retry inside tighter bounds ends below the optimum it starts from, so below the incumbent it
+    cannot win and is skipped (marked `retry:not_solved_below_incumbent:0` in return_statuses).
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
@@ -459,14 +463,16 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    if (problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0
-            and optimum["v"] * direction > incumbent):
+    failed_check = problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0
+    retried = failed_check and optimum["v"] * direction > incumbent
+    if retried:
         attempt("retry", optimum["x"], optimum["multipliers"], retry=True)
     passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     record = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
-              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)}
+              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)
+              + (f";retry:{RETRY_BELOW_INCUMBENT}:0" if failed_check and not retried else "")}
     if best is not None:
         return {**record, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
                 "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
