@@ -10,12 +10,16 @@ import time
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from exobalance import provenance
 
 from conftest import REPO
+
+SMOKE = yaml.safe_load((REPO / "config/smoke.yaml").read_text())
 
 SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "logs", ".snakemake", "__pycache__", "*.egg-info",
@@ -135,6 +139,23 @@ def test_paper_comparison(smoke_run):
     assert designs.drop("Generation Zero peak output torque").all()
     rest = table[table.group.isin(["workspace", "gait"])]
     assert len(rest) == 6 and rest.ours.notna().all()
+
+
+def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smoke_run):
+    """On the sweep mesh and on the reported mesh the study's value is at least the one the pipeline
+    reports there (the pipeline's solution is one of the study's candidates, checked again)."""
+    study = pd.read_parquet(smoke_run / "results/bsb/convergence.parquet")
+    for point in SMOKE["bsb"]["convergence"]["points"]:
+        pipeline = pd.read_parquet(smoke_run / f"results/bsb/{point['mode']}.parquet")
+        row = pipeline[np.isclose(pipeline["com_x_m"], point["com_x_m"]) & (pipeline["direction"] == point["direction"])]
+        sign = 1.0 if point["direction"] == "forward" else -1.0
+        at = study[(study["mode"] == point["mode"]) & np.isclose(study["com_x_m"], point["com_x_m"])
+                   & (study["direction"] == point["direction"])]
+        sweep_mesh = (at["intervals"] == SMOKE["bsb"]["intervals"]) & (at["points_per_interval"] == SMOKE["bsb"]["points_per_interval"])
+        for level, mesh_rows in (("sweep_", at[sweep_mesh]),
+                                 ("", at[at["reported_mesh"]])):
+            assert row[f"{level}status"].item() == "balanced" and len(mesh_rows) == 1
+            assert sign * mesh_rows["v_extreme_mps"].item() >= sign * row[f"{level}v_extreme_mps"].item() - 1e-9
 
 
 def test_readme_shows_the_generated_comparison(smoke_run):

@@ -4,9 +4,11 @@ horizons, each solved from the previous mesh's solution, from the sweep's soluti
 converged mesh), all projected on the new mesh, with the refinement's small monotone barrier (a
 projected start is near an optimum); from the static start only where none of these exists. The
 NLP is not convex: with the pipeline's own solutions among the starts, every mesh is searched at
-least as well as the pipeline did, and on the sweep mesh and the reported (refined) mesh the study
-starts exactly from the solutions the pipeline reports there. The relative change to the previous mesh
-and to the reported mesh shows whether the reported mesh is converged."""
+least as well as the pipeline did. On the sweep mesh and the reported (refined) mesh the pipeline's
+solution there is a solution of the study's NLP itself: it is also a candidate as it is (start
+'<name>_as_stored', checked again, not solved), so that the study's value there is at least the
+pipeline's (a solve from it with the small barrier may end in another optimum). The relative change
+to the previous mesh and to the reported mesh shows whether the reported mesh is converged."""
 from __future__ import annotations
 
 import logging
@@ -15,7 +17,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from .bsb import DIRECTIONS, Mesh, Setup, solve_point
+from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, better_result, check, solve_point
 from .bsb_refine import project, stored_solution
 
 
@@ -54,17 +56,21 @@ def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> dict:
     com, reach = grid
     i = int(np.argmin(np.abs(com[:, 0] - spec["com_x_m"])))
     direction = DIRECTIONS[spec["direction"]]
-    starts = []
+    starts, stored = [], []
     if k in previous and previous[k][1] is not None:
         starts.append(("previous_mesh", project(problem, previous[k][0], previous[k][1]), None))
     for name, (mesh, trajectories) in solutions.items():
         x0 = stored_solution(problem, mesh, trajectories, spec["direction"], com[i])
         if x0 is not None:
             starts.append((name, x0, None))
+            if mesh == problem.mesh:
+                stored.append((f"{name}_as_stored", x0))
     if not starts:  # the small barrier suits starts near an optimum; a static start only as the last resort
         starts.append(("static", problem.static_start(reach[i]), None))
     result = solve_point(problem, setup.pin_model, com[i], direction, starts, setup.tolerances,
                          setup.check_points_per_interval)
+    for name, x in stored:
+        result = better_result(result, stored_candidate(setup, problem, com[i], direction, name, x), direction)
     v_before = previous[k][2] if k in previous else np.nan
     previous[k] = (problem, result["x"] if result["status"] == "balanced" else None, result["v_extreme_mps"])
     change = (result["v_extreme_mps"] - v_before) / abs(v_before) if np.isfinite(v_before) else np.nan
@@ -79,3 +85,16 @@ def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> dict:
             "relative_change": change,
             "max_violation": check.get("max_violation", np.nan), "iterations": result["iterations"],
             "solve_s": result["solve_s"], "build_s": build_s, "return_statuses": result["return_statuses"]}
+
+
+def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float, name: str, x: np.ndarray) -> dict:
+    """A stored solution x of `problem` itself as a bsb.solve_point result, not solved again:
+    'balanced' if it passes the independent check (its v from the NLP's objective), else a
+    solver failure; no IPOPT iterations (its seconds are the check's)."""
+    start = time.perf_counter()
+    result_check = check(problem, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
+    objective = float(problem.boundary(x, np.r_[point, direction])[0])  # -d * COM X velocity at t = 0
+    balanced = result_check["max_violation"] <= 1.0
+    return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": -objective * direction if balanced
+            else np.nan, "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
+            "iterations": 0, "solve_s": time.perf_counter() - start, "return_statuses": f"{name}:not_solved:0"}
