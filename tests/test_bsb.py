@@ -160,35 +160,6 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, p
     assert -result["v_extreme_mps"] <= -plain["check"]["v_check_mps"] + 1e-6
 
 
-@pytest.mark.parametrize("direction", [1.0, -1.0])
-def test_an_optimum_that_fails_the_check_is_retried_only_if_it_beats_the_points_incumbent(monkeypatch, direction):
-    """solve_point on a stubbed solver and check: the only optimum (d * v = 0.6 m/s) fails the check;
-    with no incumbent or a lower one (0.5) it is retried (and the passing retry is balanced), with
-    an incumbent at or above it (0.6, 0.7: the retry's tighter bounds can only lower v) it is not,
-    and the point is a solver failure of this call (the caller keeps its incumbent), the skipped retry
-    marked in return_statuses."""
-    def guarded_solve(problem, point, d, x0, multipliers, retry):
-        v = direction * (0.55 if retry else 0.6)
-        return {"success": True, "v": v, "x": np.array([v]), "multipliers": None, "return_status": "Solve_Succeeded",
-                "iterations": 7, "solve_s": 0.0}
-
-    monkeypatch.setattr(bsb, "guarded_solve", guarded_solve)
-    monkeypatch.setattr(bsb, "check", lambda problem, pin, x, point, n, tol: {
-        "max_violation": 2.0 if abs(x[0]) == 0.6 else 0.5})
-    problem = _Stub(retry_bounds=(None, None))
-    starts = [("static", np.zeros(1), None)]
-    for incumbent, retried in [(-np.inf, True), (0.5, True), (0.6, False), (0.7, False)]:
-        result = bsb.solve_point(problem, None, np.zeros(2), direction, starts, TOLERANCES, 10, incumbent)
-        assert ("retry:Solve_Succeeded" in result["return_statuses"]) == retried and result["starts"] == 1 + retried
-        assert result["return_statuses"].endswith("retry:not_solved_below_incumbent:0") != retried
-        assert result["status"] == ("balanced" if retried else "solver_failure")
-        if retried:
-            assert result["best_start"] == "retry" and result["v_extreme_mps"] == direction * 0.55
-    assert bsb.balanced_speed({"status": "balanced", "v_extreme_mps": -0.3}, -1.0) == 0.3
-    assert bsb.balanced_speed({"status": "solver_failure", "v_extreme_mps": np.nan}, 1.0) == -np.inf
-    assert bsb.balanced_speed(None, 1.0) == -np.inf
-
-
 def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_foot(parts, planar_chain, params):
     """The double contact NLP's configuration map against workspace.close_double_loop (numpy) and
     Pinocchio's frame placement of the trailing metatarsal point."""
@@ -523,7 +494,7 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
     v_sweep = [1.0, 0.5, 0.9, 0.8]
     calls = []
 
-    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points, incumbent=-np.inf):
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
         (name, x0, _), = starts
         i = int(round(point[0] / 0.02))
         calls.append((name, i, int(x0[0])))
@@ -542,15 +513,13 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
 def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_counts_if_better(monkeypatch):
     """refine_points with the rest start (stubbed solver): after the sweep's and the static start, a
     third cold start, the static trajectory at the stored sweep solution's final configuration; kept
-    where it is better (X = 0.02 m), not where it is worse (X = 0) or fails (X = 0.04 m). Each solve
-    is told the point's best balanced d * v so far (its incumbent: the sweep start's, 0.8 m/s)."""
-    calls, incumbents = [], []
+    where it is better (X = 0.02 m), not where it is worse (X = 0) or fails (X = 0.04 m)."""
+    calls = []
 
-    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points, incumbent=-np.inf):
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
         (name, x0, _), = starts
         i = int(round(point[0] / 0.02))
         calls.append((name, i, float(x0[0])))
-        incumbents.append(incumbent)
         v = {"sweep": 0.8, "static": 0.7, "rest": [0.75, 0.9, np.nan][i]}[name]
         return {"status": "solver_failure" if np.isnan(v) else "balanced", "v_extreme_mps": v, "x": np.array([i]),
                 "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
@@ -568,7 +537,6 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
     assert calls == [c for i in range(3) for c in (("sweep", i, 0.0), ("static", i, 10.5 + i), ("rest", i, 100.5 + i))]
     assert [r["best_start"] for r in results] == ["sweep", "rest", "sweep"]
     assert [r["v_extreme_mps"] for r in results] == [0.8, 0.9, 0.8] and all(r["starts"] == 3 for r in results)
-    assert incumbents == [-np.inf, 0.8, 0.8] * 3
 
 
 @pytest.mark.parametrize("step, retries", [(5e-5, 0), (5e-4, 2)])
@@ -580,7 +548,7 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
     v_sweep = [1.0, 0.5, 0.45, 0.9, 0.8]
     calls = []
 
-    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points, incumbent=-np.inf):
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
         (name, x0, _), = starts
         i, j = int(round(point[0] / 0.02)), int(x0[0])
         calls.append((name, i, j))
@@ -608,7 +576,7 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
     solutions = np.random.default_rng(0).normal(size=(n, 5))
     calls = []
 
-    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points, incumbent=-np.inf):
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
         (name, x0, _), = starts
         i = int(round(point[0] / 0.02))
         calls.append((name, i, tuple(x0)))

@@ -430,17 +430,11 @@ def guarded_solve(problem: BSBProblem, *args) -> dict:
     return result
 
 
-RETRY_BELOW_INCUMBENT = "not_solved_below_incumbent"  # return_statuses' mark of a retry solve_point skipped
-
-
 def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
-                tolerances, check_points_per_interval: int, incumbent: float = -np.inf) -> dict:
+                tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (name, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
-    points) and its d * v exceeds `incumbent` (d * v of the point's best balanced result from
-    earlier solves), it is solved once more from itself with the retry margins (start 'retry'); a
-    retry inside tighter bounds ends below the optimum it starts from, so below the incumbent it
-    cannot win and is skipped (marked `retry:not_solved_below_incumbent:0` in return_statuses).
+    points), it is solved once more from itself with the retry margins (start 'retry').
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
@@ -463,16 +457,13 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    failed_check = problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0
-    retried = failed_check and optimum["v"] * direction > incumbent
-    if retried:
+    if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
         attempt("retry", optimum["x"], optimum["multipliers"], retry=True)
     passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     record = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
-              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)
-              + (f";retry:{RETRY_BELOW_INCUMBENT}:0" if failed_check and not retried else "")}
+              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)}
     if best is not None:
         return {**record, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
                 "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
@@ -500,18 +491,13 @@ def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndar
                 starts.append(("neighbour", previous["x"], previous["multipliers"]))
             if starts:
                 result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
-                                     check_points_per_interval, balanced_speed(results.get(i), direction))
+                                     check_points_per_interval)
                 results[i] = better_result(results[i], result, direction) if i in results else result
             previous = results[i]
             if log and starts:
                 log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
                     f"v={results[i]['v_extreme_mps']:.4f} ({results[i]['iterations']} it, {results[i]['solve_s']:.2f} s)")
     return [results[i] for i in range(len(points))]
-
-
-def balanced_speed(result: dict | None, direction: float) -> float:
-    """d * v_extreme of a balanced result, -inf for any other or none (solve_point's incumbent)."""
-    return direction * result["v_extreme_mps"] if result is not None and result["status"] == "balanced" else -np.inf
 
 
 def better_result(a: dict, b: dict, direction: float) -> dict:

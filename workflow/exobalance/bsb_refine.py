@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .bsb import (DIRECTIONS, RESULT_COLUMNS, BSBProblem, Mesh, Setup, balanced_speed, better_result,
-                  result_rows, solve_point, trajectory_rows)
+from .bsb import (DIRECTIONS, RESULT_COLUMNS, BSBProblem, Mesh, Setup, better_result, result_rows,
+                  solve_point, trajectory_rows)
 
 SWEEP_COLUMNS = ["status", "v_extreme_mps", "max_violation", "iterations", "solve_s", "starts", "best_start",
                  "horizon_s", "intervals", "points_per_interval", "grading"]
@@ -236,7 +236,7 @@ def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direct
     """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result)."""
     direction = DIRECTIONS[direction_name]
     result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
-                         setup.check_points_per_interval, balanced_speed(results[i], direction))
+                         setup.check_points_per_interval)
     if log:
         log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
             f"v={result['v_extreme_mps']:.4f} ({result['return_statuses']}; {result['solve_s']:.2f} s)")
