@@ -117,6 +117,7 @@ def test_three_outcomes(parts, planar_chain):
     failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach), None)],
                              TOLERANCES, 10)
     assert failed["status"] == "solver_failure" and "Maximum_Iterations_Exceeded" in failed["return_statuses"]
+    assert failed["return_statuses"].split(":")[2:5] == ["1", "nan", "nan"]  # no solution: no v, no check
 
 
 def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain):
@@ -153,7 +154,12 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, p
     assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 10
     assert "retry" not in plain["return_statuses"]
     result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
-    assert result["return_statuses"].startswith(plain["return_statuses"] + ";retry:Solve_Succeeded")
+    # each start's record: start:status:iterations:v:largest violation:seconds (the same first solve)
+    first, retry = [record.split(":") for record in result["return_statuses"].split(";")]
+    assert first[:5] == plain["return_statuses"].split(":")[:5] and first[0] == "static"
+    assert float(first[4]) == pytest.approx(plain["check"]["max_violation"], rel=1e-2)
+    assert retry[:2] == ["retry", "Solve_Succeeded"] and float(retry[4]) <= 1.0
+    assert float(retry[3]) == pytest.approx(result["v_extreme_mps"], abs=1e-6) and float(retry[5]) > 0
     assert result["starts"] == 2 and result["status"] == "balanced" and result["best_start"] == "retry"
     assert result["check"]["max_violation"] <= 1.0
     # a balanced retry is a smaller boundary than the rejected optimum (tighter bounds)
@@ -451,7 +457,7 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
     fallback = bsb_refine.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
-    assert fallback["return_statuses"].startswith("sweep:error: crash:0;static:")
+    assert fallback["return_statuses"].startswith("sweep:error: crash:0:nan:nan:") and ";static:" in fallback["return_statuses"]
     best = max((static, rest), key=lambda r: r["v_extreme_mps"])
     assert fallback["status"] == "balanced" and fallback["best_start"] == best["best_start"]
     assert fallback["v_extreme_mps"] == pytest.approx(best["v_extreme_mps"], rel=1e-9)

@@ -463,7 +463,7 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     record = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
-              "return_statuses": ";".join(f"{a['start']}:{a['return_status']}:{a['iterations']}" for a in attempts)}
+              "return_statuses": ";".join(attempt_record(a) for a in attempts)}
     if best is not None:
         return {**record, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
                 "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
@@ -473,6 +473,15 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     return {**record, "status": "no_balanced_state" if infeasible else "solver_failure", "v_extreme_mps": np.nan,
             "best_start": closest["start"] if closest else "", "x": closest["x"] if closest else None,
             "check": closest["check"] if closest else None}
+
+
+def attempt_record(attempt: dict) -> str:
+    """start:status:iterations:v (m/s):largest violation:seconds of one start; v and the violation
+    are those of its checked solution, nan when IPOPT returned none (not a success)."""
+    check = attempt.get("check")
+    v, violation = (attempt["v"], check["max_violation"]) if check else (np.nan, np.nan)
+    return (f"{attempt['start']}:{attempt['return_status']}:{attempt['iterations']}:{v:.6f}:{violation:.3g}:"
+            f"{attempt['solve_s']:.3g}")
 
 
 def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
