@@ -17,7 +17,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, better_result, check, solve_point
+from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, attempt_record, better_result, check, solve_point
 from .bsb_refine import project, stored_solution
 
 
@@ -93,8 +93,11 @@ def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float,
     solver failure; no IPOPT iterations (its seconds are the check's)."""
     start = time.perf_counter()
     result_check = check(problem, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
-    objective = float(problem.boundary(x, np.r_[point, direction])[0])  # -d * COM X velocity at t = 0
+    v = -float(problem.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
     balanced = result_check["max_violation"] <= 1.0
-    return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": -objective * direction if balanced
-            else np.nan, "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
-            "iterations": 0, "solve_s": time.perf_counter() - start, "return_statuses": f"{name}:not_solved:0"}
+    seconds = time.perf_counter() - start
+    record = attempt_record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v,
+                             "check": result_check, "solve_s": seconds})
+    return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": v if balanced else np.nan,
+            "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
+            "iterations": 0, "solve_s": seconds, "return_statuses": record}
