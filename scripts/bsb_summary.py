@@ -18,6 +18,11 @@ def main(smk):
     paper = bsb_summary.paper_rows(summary, tables["ref_mina_numbers"], smk.params.grid_spacing_m)
     provenance.write_table(paper, smk.output.paper, prov)
     provenance.write_text(compare.to_markdown(paper), smk.output.paper_markdown)
+    sweeps = [bsb_summary.starts(pd.read_parquet(path), "sweep") for path in smk.input.sweeps]
+    refinements = [bsb_summary.starts(results[mode], "refinement") for mode in ("single", "double")]
+    starts = pd.concat(sweeps + refinements, ignore_index=True)
+    provenance.write_table(starts, smk.output.starts, prov)
+    provenance.write_table(bsb_summary.start_summary(starts), smk.output.start_summary, prov)
     geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], smk.params.max_heel_up_deg)
     limits = {mode: summary.loc[(summary["mode"] == mode) & summary["quantity"].isin(
         ["workspace_x_min", "workspace_x_max"]), "value"].tolist() for mode in results}

@@ -40,7 +40,8 @@ STAGE_OUTPUTS = {
                    for direction in ("forward", "backward") for kind in ("", "_trajectories")],
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
-                    "results/bsb/paper_vs_ours.parquet"],
+                    "results/bsb/paper_vs_ours.parquet", "results/bsb/starts.parquet",
+                    "results/bsb/start_summary.parquet"],
     "bsb_convergence_point": ["results/bsb/convergence_0.parquet"],  # smoke: one study point
     "bsb_convergence": ["results/bsb/convergence.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
@@ -156,6 +157,27 @@ def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smok
                                  ("", at[at["reported_mesh"]])):
             assert row[f"{level}status"].item() == "balanced" and len(mesh_rows) == 1
             assert sign * mesh_rows["v_extreme_mps"].item() >= sign * row[f"{level}v_extreme_mps"].item() - 1e-9
+
+
+def test_the_starts_table_holds_every_start_and_each_points_value(smoke_run):
+    """starts.parquet, read back from the tables' start records: as many starts and iterations per
+    point as the tables count, and the start marked best has the point's value and passes."""
+    starts = pd.read_parquet(smoke_run / "results/bsb/starts.parquet")
+    key = ["mode", "direction", "com_x_m", "com_y_m"]
+    for level, tables in (("sweep", [f"{m}_{d}" for m in ("single", "double") for d in ("forward", "backward")]),
+                          ("refinement", ["single", "double"])):
+        table = pd.concat([pd.read_parquet(smoke_run / f"results/bsb/{name}.parquet") for name in tables])
+        if level == "refinement":
+            table = table[table["refined"]]
+        ours = starts[starts["level"] == level]
+        work = ours.groupby(key).agg(starts=("start", "size"), iterations=("iterations", "sum")).reset_index()
+        merged = table.merge(work, on=key, suffixes=("", "_read"))
+        assert len(merged) == len(table) > 0
+        assert (merged["starts"] == merged["starts_read"]).all()
+        assert (merged["iterations"] == merged["iterations_read"]).all()
+        best = table[table["status"] == "balanced"].merge(ours[ours["best"]], on=key)
+        assert len(best) == (table["status"] == "balanced").sum() and best["passed"].all()
+        assert np.allclose(best["v_mps"], best["v_extreme_mps"], atol=1e-6)
 
 
 def test_readme_shows_the_generated_comparison(smoke_run):
