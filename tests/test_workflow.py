@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from exobalance import provenance
+from exobalance import bsb_summary, provenance
 
 from conftest import REPO
 
@@ -321,6 +321,16 @@ def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
 TIMING_COLUMNS = ["solve_s", "sweep_solve_s", "build_s"]  # wall times: the only values that differ between two runs
 
 
+def without_wall_times(table: pd.DataFrame) -> pd.DataFrame:
+    """The table without its wall times: the TIMING_COLUMNS and each start record's seconds."""
+    table = table.drop(columns=[c for c in TIMING_COLUMNS if c in table])
+    if "return_statuses" in table:
+        table["return_statuses"] = [";".join(f"{m['start']}:{m['status']}:{m['iterations']}:{m['v']}:{m['violation']}"
+                                             for m in bsb_summary.START_RECORD.finditer(statuses))
+                                    for statuses in table["return_statuses"]]
+    return table
+
+
 def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
     """Kill -9 a run of the BSB tables (and the stages they need) while the BSB jobs run; --unlock and
     --rerun-incomplete finish it with the uninterrupted run's results: the workspace stage
@@ -348,9 +358,8 @@ def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):
     for out in [out for stage in ("bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_convergence_point",
                                   "bsb_convergence")
                 for out in STAGE_OUTPUTS[stage]]:
-        expected, resumed = (pd.read_parquet(root / out) for root in (smoke_run, workdir))
-        drop = [c for c in TIMING_COLUMNS if c in expected]
-        pd.testing.assert_frame_equal(resumed.drop(columns=drop), expected.drop(columns=drop))
+        expected, resumed = (without_wall_times(pd.read_parquet(root / out)) for root in (smoke_run, workdir))
+        pd.testing.assert_frame_equal(resumed, expected)
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
 
 
