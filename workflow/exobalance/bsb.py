@@ -301,9 +301,8 @@ class BSBProblem:
             -1 + m.actuator_fraction, 1 - m.actuator_fraction)
         add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf,
             wrench_upper)
-        # body points above the ground; the trailing heel and metatarsal rows only in single contact
-        # (in double contact the closed chain puts them on the ground and the heel-up bound keeps the heel up)
-        add(self.contact.g(q)[:14 if self.double else 16], m.length_m, np.inf)
+        # body points above the ground (workspace.CLEARANCE_FOOT_POINTS: the swing foot plate in single contact)
+        add(self.contact.heights(q, 0.0), m.length_m, np.inf)
         if self.double:
             add(q[3:], self.chain.params.lower[3:] + m.angle_rad, self.chain.params.upper[3:] - m.angle_rad)
             # the moment about the metatarsal point of a ground force with its COP on the toe patch

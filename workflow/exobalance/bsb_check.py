@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import pinocchio_model as pm
-from .workspace import heel_up_angle
+from .workspace import CLEARANCE_FOOT_POINTS, heel_up_angle
 
 CATEGORIES = {  # name: (unit, tolerance key)
     "actuator_limit": ("fraction of the limit", "actuator_fraction"),
@@ -51,7 +51,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     Q, Qd, Qdd, W = problem.states(x, t)
     data = pin_model.createData()
     lim, geometry = problem.limits, problem.geometry
-    frames = {name: pin_model.getFrameId(name) for name in ("left_metatarsal", "left_heel")}
+    clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
+    metatarsal = pin_model.getFrameId("left_metatarsal")
     bodies = [pin_model.getFrameId(f"link{k}_end") for k in range(1, 8)]
     worst = dict.fromkeys(CATEGORIES, 0.0)
 
@@ -65,7 +66,7 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         pin.framesForwardKinematics(pin_model, data, qf)
         fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
         if problem.double:
-            at = data.oMf[frames["left_metatarsal"]].translation
+            at = data.oMf[metatarsal].translation
             f_world = pin.SE3(np.eye(3), at).act(pin.Force(np.r_[w[:2], 0.0], np.array([0.0, 0.0, w[2]])))
             fext[7] = data.oMi[7].actInv(f_world)
         tau_full = pin.rnea(pin_model, data, qf, pm.full_velocity(qd), pm.full_velocity(qdd), fext)
@@ -80,10 +81,10 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz))
         heights = [data.oMf[b].translation[1] for b in bodies]
         heights += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
-        heights += [data.oMf[frames["left_heel"]].translation[1], data.oMf[frames["left_metatarsal"]].translation[1]]
+        heights += [data.oMf[f].translation[1] for f in clearance]
         record("ground_clearance", -min(heights))
         if problem.double:
-            pin_error = data.oMf[frames["left_metatarsal"]].translation[:2] - [geometry.metatarsal_x, 0.0]
+            pin_error = data.oMf[metatarsal].translation[:2] - [geometry.metatarsal_x, 0.0]
             record("trailing_pin", np.abs(pin_error).max())
             pitch = heel_up_angle(np.sum(q) + chain.params.fixed_joint_1_rad)
             record("trailing_pitch", max(-pitch, pitch - geometry.max_heel_up))

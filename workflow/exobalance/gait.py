@@ -245,9 +245,27 @@ def from_measured(measured: pd.DataFrame, joints: JointMap) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def toe_patch_bend(chain: PlanarChain, geometry: ContactGeometry, phase: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The trailing (swing) foot's toe patch bend at the metatarsal point (rad, toe up) per sample.
+    Transfer: the toe patch lies flat on the ground (bend = heel-up pitch). Swing: unloaded at
+    toe-off, the toe patch rests on the ground while the foot rises, until the plate is straight;
+    from then on it stays straight (the assumption stated in gait_waypoints.csv)."""
+    ang7 = np.asarray(chain.frames(q)[1]).reshape(-1, 7)[:, 6]
+    pitch = heel_up_angle(ang7)
+    metatarsal_y = np.asarray(chain.point(q, geometry.metatarsal_local))[1]
+    # the bend that keeps the front edge on the ground: the toe patch at asin(y / c) below the horizontal
+    resting = pitch - np.arcsin(np.clip(metatarsal_y / geometry.patch_c, -1.0, 1.0))
+    bend = np.where(phase == "transfer", pitch, 0.0)
+    swing = np.flatnonzero(phase == "swing")
+    straight = swing[resting[swing] <= 0.0]
+    release = straight[0] if len(straight) else swing[-1] + 1
+    bend[swing[swing < release]] = resting[swing[swing < release]]
+    return bend
+
+
 def com_trajectory(chain: PlanarChain, trajectories: pd.DataFrame, geometry: ContactGeometry) -> pd.DataFrame:
-    """COM position and velocity along the joint trajectories, with the swing foot and the trailing
-    foot's heel-up pitch."""
+    """COM position and velocity along the joint trajectories, with the swing foot, the trailing
+    foot's heel-up pitch and its toe patch bend."""
     q, qd = dh_columns(trajectories)
     com = np.asarray(chain.com(q))
     vcom = np.asarray(chain.com_velocity(q, qd))
@@ -256,7 +274,8 @@ def com_trajectory(chain: PlanarChain, trajectories: pd.DataFrame, geometry: Con
     return pd.DataFrame({"t_s": trajectories["t_s"], "phase": trajectories["phase"],
                          "com_x_m": com[0], "com_y_m": com[1], "com_vx_mps": vcom[0], "com_vy_mps": vcom[1],
                          "left_sole_x_m": sole[0], "left_sole_y_m": sole[1],
-                         "left_heel_up_rad": heel_up_angle(ang7)})
+                         "left_heel_up_rad": heel_up_angle(ang7),
+                         "left_toe_bend_rad": toe_patch_bend(chain, geometry, trajectories["phase"].to_numpy(), q)})
 
 
 def checks(chain: PlanarChain, trajectories: pd.DataFrame, com: pd.DataFrame, contacts: dict,
@@ -270,15 +289,21 @@ def checks(chain: PlanarChain, trajectories: pd.DataFrame, com: pd.DataFrame, co
             ("mean_com_height", np.trapezoid(com["com_y_m"], com["t_s"]) / (com["t_s"].iloc[-1] - com["t_s"].iloc[0]),
              "m", "time average over the step")]
     limit_excess = np.maximum(np.maximum(p.lower[:, None] - q, q - p.upper[:, None]), 0).max(axis=0)
+    bend = com["left_toe_bend_rad"].to_numpy()
     for phase, mode in (("transfer", "double"), ("swing", "single")):
         sel = (trajectories["phase"] == phase).to_numpy()
         rows += [(f"{phase}_joint_limit_excess_max", limit_excess[sel].max(), "rad", "0 when within the DH bounds"),
-                 (f"{phase}_contact_violation_max", contacts[mode].violation(q[:, sel]).max(), "m or rad",
-                  f"{mode} contact kinematics; 0 when met"),
+                 (f"{phase}_contact_violation_max", contacts[mode].violation(q[:, sel], bend[sel]).max(), "m or rad",
+                  f"{mode} contact kinematics with the toe patch's bend; 0 when met"),
                  (f"{phase}_inside_{mode}_workspace_fraction",
                   ((limit_excess[sel] <= INSIDE_TOL) & (contacts[mode].violation(q[:, sel]) <= INSIDE_TOL)).mean(),
-                  "1", f"share of samples meeting the {mode} workspace's constraints to {INSIDE_TOL:g} m or rad")]
-    end = com[com["phase"] == "swing"].iloc[-1]
+                  "1", f"share of samples meeting the {mode} workspace's constraints (a straight swing foot "
+                  f"plate) to {INSIDE_TOL:g} m or rad")]
+    swing = com[com["phase"] == "swing"]
+    rows.append(("swing_toe_release_time", swing.loc[swing["left_toe_bend_rad"] <= 0.0, "t_s"].min()
+                 - swing["t_s"].iloc[0], "s", "from toe-off until the swing foot's plate is straight and its toe "
+                 "leaves the ground"))
+    end = swing.iloc[-1]
     rows += [("swing_end_foothold_error", float(np.hypot(end.left_sole_x_m - geometry.step_length, end.left_sole_y_m)),
               "m", "distance of the swing sole point from the foothold (l_s, 0)"),
              ("transfer_heel_up_min", com.loc[com["phase"] == "transfer", "left_heel_up_rad"].min(), "rad",

@@ -45,10 +45,34 @@ class ContactGeometry:
         """The metatarsal point in frame 7 (left sole point), along the sole towards the toe."""
         return np.array([0.0, self.toe_b - self.patch_c])
 
+    def trailing_foot_point(self, name: str, bend=0.0):
+        """A point of the trailing (swing) foot plate in frame 7 (x_7 along link 7 from the ankle to
+        the sole, y_7 along the sole towards the toe): 'left_heel', 'left_metatarsal', or 'left_toe'
+        (the front edge), whose toe patch is bent up by `bend` (rad) at the metatarsal point
+        (0: a straight plate; numbers or CasADi expressions)."""
+        if name == "left_heel":
+            return np.array([0.0, -self.heel_a])
+        if name == "left_metatarsal":
+            return self.metatarsal_local
+        if name == "left_toe":
+            return ca.vertcat(-self.patch_c * ca.sin(bend), self.toe_b - self.patch_c + self.patch_c * ca.cos(bend))
+        raise ValueError(f"unknown trailing foot point {name!r}")
+
     @classmethod
     def from_table(cls, row: pd.Series, max_heel_up_deg: float) -> "ContactGeometry":
         return cls(float(row["heel_length_a_m"]), float(row["toe_length_b_m"]), float(row["toe_patch_c_m"]),
                    float(row["step_length_m"]), float(np.deg2rad(max_heel_up_deg)))
+
+
+# The trailing (swing) foot's plate points that must stay on or above the ground in each contact mode,
+# besides every joint and point mass (paper 000: "the Y-coordinate of the swing foot and any other part
+# of the system is constrained to be above the ground level"). Single contact: the whole swing foot
+# plate, heel to front edge (unloaded, it is straight). Double contact: none; the closed chain pins
+# the metatarsal point on the ground, the toe patch lies flat in front of it up to the front edge
+# fixed at -(l_s - b) (paper: the front edge is fixed, the orientation about the metatarsal point
+# free; the plate bends there), and the heel-up bound (>= 0) keeps the rear of the plate above it.
+# Shared by the workspaces, the gait checks, the BSB NLP and the BSB's independent check.
+CLEARANCE_FOOT_POINTS = {"single": ("left_heel", "left_metatarsal", "left_toe"), "double": ()}
 
 
 def heel_up_angle(ang7):
@@ -59,33 +83,36 @@ def heel_up_angle(ang7):
 class ContactKinematics:
     """The contact constraints of one mode as one CasADi Function g(q) with bounds lbg <= g <= ubg.
 
-    Rows: the heights of all body points (joints, point masses, the left foot's heel and metatarsal
-    point; >= 0), then in double contact the metatarsal point minus its pinned position (= 0) and
-    the heel-up pitch (in [0, max_heel_up]). The foot plate bends at the metatarsal point (paper:
-    "the foot plate is not rigid"), so its toe patch can always lie on or above the ground and is
-    not a separate point; double contact thus adds constraints to single contact and nothing else."""
+    Rows: the heights of the body points that must stay on or above the ground (`heights`: every
+    joint, every point mass, the mode's CLEARANCE_FOOT_POINTS; >= 0), then in double contact the
+    metatarsal point minus its pinned position (= 0) and the heel-up pitch (in [0, max_heel_up]).
+    heights(q, bend) takes the swing foot's toe patch bend (0 for the straight plate of g)."""
 
     def __init__(self, chain: PlanarChain, geometry: ContactGeometry, mode: str):
         if mode not in MODES:
             raise ValueError(f"contact mode must be one of {MODES}, got {mode!r}")
         self.mode, self.geometry = mode, geometry
-        q = ca.SX.sym("q", 6)
+        q, bend = ca.SX.sym("q", 6), ca.SX.sym("bend")
         positions, angles = chain.frames(q)
         metatarsal = chain.point(q, ca.DM(geometry.metatarsal_local))
-        heights = [positions[1, :].T, chain.masses(q)[1, :].T, chain.point(q, ca.DM([0.0, -geometry.heel_a]))[1],
-                   metatarsal[1]]
-        n = 16
-        g, lbg, ubg = [ca.vertcat(*heights)], [0.0] * n, [np.inf] * n
+        foot = [chain.point(q, geometry.trailing_foot_point(name, bend))[1] for name in CLEARANCE_FOOT_POINTS[mode]]
+        heights = ca.vertcat(positions[1, :].T, chain.masses(q)[1, :].T, *foot)
+        self.heights = ca.Function(f"heights_{mode}", [q, bend], [heights], ["q", "bend"], ["heights"])
+        n = heights.shape[0]
+        g, lbg, ubg = [heights], [0.0] * n, [np.inf] * n
         if mode == "double":
             g += [metatarsal - ca.DM([geometry.metatarsal_x, 0.0]), heel_up_angle(angles[6])]
             lbg += [0.0, 0.0, 0.0]
             ubg += [0.0, 0.0, geometry.max_heel_up]
-        self.g = ca.Function(f"contact_{mode}", [q], [ca.vertcat(*g)])
+        self.g_bent = ca.Function(f"contact_{mode}_bent", [q, bend], [ca.vertcat(*g)])
+        self.g = ca.Function(f"contact_{mode}", [q], [self.g_bent(q, 0.0)])
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
 
-    def violation(self, Q: np.ndarray) -> np.ndarray:
-        """Largest constraint violation of each column of Q (6 x n), 0 when feasible."""
-        g = np.asarray(self.g(Q)).reshape(len(self.lbg), -1)
+    def violation(self, Q: np.ndarray, bend=0.0) -> np.ndarray:
+        """Largest constraint violation of each column of Q (6 x n), 0 when feasible; `bend`: the
+        swing foot's toe patch bend per column (0: a straight plate)."""
+        bend = np.broadcast_to(np.asarray(bend, float), (Q.shape[1],))
+        g = np.asarray(self.g_bent(Q, bend[None, :])).reshape(len(self.lbg), -1)
         return np.maximum(np.maximum(self.lbg[:, None] - g, g - self.ubg[:, None]), 0).max(axis=0)
 
 
