@@ -1,10 +1,12 @@
 """Shared fixtures: the paper run's tables, chain parameters, the CasADi chain, the Pinocchio model."""
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 from exobalance import chain, model, pinocchio_model, tables
+from exobalance import workspace as ws
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
@@ -49,3 +51,13 @@ def points(params, foot):
 @pytest.fixture(scope="session")
 def pin_model(params, points):
     return pinocchio_model.build_model(params, points)
+
+
+def toe_off_pose(planar_chain, params, geometry, heel_up):
+    """The leading leg as at the reference gait's toe-off, the trailing foot pitched heel-up about its
+    pinned metatarsal point."""
+    for Q in ws.close_double_loop(planar_chain, geometry, np.deg2rad([[0.0], [8.0], [-98.0]]), np.array([heel_up])):
+        q = Q[:, 0]
+        if np.all(np.isfinite(q)) and np.all(q >= params.lower) and np.all(q <= params.upper):
+            return q
+    raise AssertionError("no toe-off pose within the joint limits")

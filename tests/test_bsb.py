@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import CONFIG
+from conftest import CONFIG, toe_off_pose
 from exobalance import actuator, bsb, bsb_check, bsb_refine
 from exobalance import pinocchio_model as pm
 from exobalance import workspace as ws
@@ -79,6 +79,21 @@ def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     assert result["max_violation"] > 1.0
     assert result["violations"]["final_rest"] > TOLERANCES.rate  # still moving at t_f
     assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
+
+
+def test_a_swing_toe_below_the_ground_is_rejected(parts, planar_chain, params):
+    """Standing still in the toe-off pose (trailing metatarsal point on the ground, heel up 0.9 rad):
+    in single contact the swing foot's straight plate has its front edge c sin(0.9) = 6.3 cm below
+    the ground; the NLP's constraints and the independent check both see exactly that."""
+    geometry, problem, pin_model, contact = parts
+    q = toe_off_pose(planar_chain, params, geometry, 0.9)
+    point = np.asarray(planar_chain.com(q)).ravel()
+    x = problem.static_start(q)
+    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    depth = geometry.patch_c * np.sin(0.9)
+    assert result["violations"]["ground_clearance"] == pytest.approx(depth, abs=1e-9)
+    g = np.asarray(problem.solver.get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
+    assert (g - problem.lbg).min() == pytest.approx(-depth, abs=1e-9)
 
 
 def test_objective_is_the_initial_com_velocity(parts, planar_chain):

@@ -134,3 +134,52 @@ def test_measured_table_with_too_few_samples_is_rejected(setup):
     with pytest.raises(ValueError, match="phase 'swing' needs at least 4 samples"):
         gait.from_measured(pd.concat([measured[measured.phase == "transfer"], measured[measured.phase == "swing"][:2]]),
                            joints)
+
+
+def _swing_foot_heights(pin_model, geometry, q, bend):
+    """Heel, metatarsal point and front edge heights of the swing foot (Pinocchio frames), the toe
+    patch turned up by `bend` about the metatarsal point."""
+    f = _frames(pin_model, q)
+    metatarsal = f["left_sole"] + (geometry.toe_b - geometry.patch_c) / geometry.toe_b * (f["left_toe"] - f["left_sole"])
+    c, s = np.cos(bend), np.sin(bend)
+    toe = metatarsal + np.array([[c, -s], [s, c]]) @ (f["left_toe"] - metatarsal)
+    return np.array([f["left_heel"][1], metatarsal[1], toe[1]])
+
+
+def test_swing_foot_stays_above_the_ground(setup, pin_model):
+    """Every point of the swing foot, heel to front edge, is on or above the ground through the
+    swing (to the check's 1 mm), with its toe patch as the gait states it: resting on the ground,
+    bent, from toe-off until the plate is straight, then straight."""
+    geometry, _, spec, trajectories, com = setup
+    swing = (trajectories.phase == "swing").to_numpy()
+    q, _ = gait.dh_columns(trajectories[swing])
+    bend = com.left_toe_bend_rad.to_numpy()[swing]
+    heights = np.array([_swing_foot_heights(pin_model, geometry, qk, b) for qk, b in zip(q.T, bend)])
+    assert heights.min() >= -1e-3
+    resting = bend > 0
+    assert resting[0] and not resting[-1] and np.all(np.diff(resting.astype(int)) <= 0)  # rests, then leaves
+    np.testing.assert_allclose(heights[resting, 2], 0.0, atol=1e-9)  # the front edge rests on the ground
+    assert bend[0] == pytest.approx(com.left_heel_up_rad.to_numpy()[swing][0], abs=1e-9)  # flat at toe-off
+    straight = _swing_foot_heights(pin_model, geometry, q[:, ~resting][:, 0], 0.0)
+    assert 0.0 <= straight[2] < 5e-3  # it leaves the ground straight (within one 5 ms sample)
+
+
+def test_gait_check_rejects_a_swing_toe_below_the_ground(paper_tables, planar_chain, foot, setup, pin_model):
+    """With the front midpoint posed as the earlier waypoints had it (stance knee 12 deg, swing foot
+    pitch 20 deg), the swing foot comes down toe first: its straight plate's front edge goes 7 mm
+    below the ground (Pinocchio), and the gait's contact check reports it."""
+    geometry, joints, _, _, _ = setup
+    waypoints = paper_tables["gait_waypoints"].copy()
+    waypoints.loc[waypoints.waypoint == "front_mid", ["stance_knee_deg", "swing_foot_pitch_deg"]] = [12.0, 20.0]
+    spec = gait.GaitSpec.from_tables(foot, waypoints, CONFIG["gait"]["toe_off_plantarflexion_deg"],
+                                     CONFIG["gait"]["trunk_lean_deg"], 100)
+    trajectories = gait.generate(planar_chain, joints, spec, geometry)
+    com = gait.com_trajectory(planar_chain, trajectories, geometry)
+    swing = (trajectories.phase == "swing").to_numpy()
+    q, _ = gait.dh_columns(trajectories[swing])
+    bend = com.left_toe_bend_rad.to_numpy()[swing]
+    lowest = min(_swing_foot_heights(pin_model, geometry, qk, b).min() for qk, b in zip(q.T, bend))
+    assert lowest < -5e-3
+    contacts = {mode: ws.ContactKinematics(planar_chain, geometry, mode) for mode in ws.MODES}
+    checks = gait.checks(planar_chain, trajectories, com, contacts, geometry, 1.4).set_index("quantity")["value"]
+    assert checks["swing_contact_violation_max"] == pytest.approx(-lowest, abs=1e-6)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -21,6 +22,7 @@ from conftest import REPO
 
 SMOKE = yaml.safe_load((REPO / "config/smoke.yaml").read_text())
 
+SMOKE_TOLERANCE_M = 1e-3  # bsb.tolerances.length_m of config.yaml (smoke.yaml keeps it)
 SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 IGNORE = shutil.ignore_patterns(".venv", ".git", "results", "logs", ".snakemake", "__pycache__", "*.egg-info",
                                 ".pytest_cache")
@@ -157,6 +159,36 @@ def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smok
                                  ("", at[at["reported_mesh"]])):
             assert row[f"{level}status"].item() == "balanced" and len(mesh_rows) == 1
             assert sign * mesh_rows["v_extreme_mps"].item() >= sign * row[f"{level}v_extreme_mps"].item() - 1e-9
+
+
+def test_every_balanced_single_contact_solution_keeps_the_swing_foot_above_the_ground(smoke_run, pin_model):
+    """Each balanced single contact trajectory, refitted from its stored samples as the clamped cubic
+    B-spline on its mesh's knots (exact: the samples lie in that space) and evaluated on the check's
+    fine grid: the swing foot's heel, metatarsal point and front edge (Pinocchio frames of the
+    straight plate) stay above the ground to the check's length tolerance."""
+    from scipy.interpolate import make_lsq_spline
+
+    from exobalance import pinocchio_model as pm
+    results = pd.read_parquet(smoke_run / "results/bsb/single.parquet")
+    trajectories = pd.read_parquet(smoke_run / "results/bsb/single_trajectories.parquet")
+    frames = [pin_model.getFrameId(name) for name in ("left_heel", "left_toe")]
+    data = pin_model.createData()
+    balanced = results[results.status == "balanced"]
+    assert len(balanced) > 0
+    for r in balanced.itertuples():
+        samples = trajectories[(trajectories.direction == r.direction) & np.isclose(trajectories.com_x_m, r.com_x_m)]
+        t = samples.t_s.to_numpy()
+        breaks = r.horizon_s * np.linspace(0.0, 1.0, r.intervals + 1) ** r.grading
+        knots = np.r_[[0.0] * 3, breaks, [r.horizon_s] * 3]
+        spline = make_lsq_spline(t, samples[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy(), knots, k=3)
+        np.testing.assert_allclose(spline(t), samples[[f"theta_{k}_rad" for k in range(2, 8)]], atol=1e-9)
+        fine = np.unique(np.concatenate([np.linspace(a, b, r.check_points_per_interval + 1)
+                                         for a, b in zip(breaks[:-1], breaks[1:])]))
+        lowest = np.inf
+        for q in spline(fine):
+            pin.framesForwardKinematics(pin_model, data, pm.full_configuration(q))
+            lowest = min(lowest, *(data.oMf[f].translation[1] for f in frames))
+        assert lowest >= -SMOKE_TOLERANCE_M, (r.direction, r.com_x_m, lowest)
 
 
 def test_the_starts_table_holds_every_start_and_each_points_value(smoke_run):

@@ -8,6 +8,8 @@ import pytest
 from exobalance import pinocchio_model as pm
 from exobalance import workspace as ws
 
+from conftest import toe_off_pose
+
 DRAWS = 60000
 
 
@@ -50,12 +52,33 @@ def test_sampled_configurations_meet_their_constraints(modes, mode, pin_model, p
         heights = [frame[f"link{k}_end"].translation[1] for k in range(1, 8)]
         heights += [frame["left_heel"].translation[1], metatarsal[1]]
         heights += [(data.oMi[j].act(pin_model.inertias[j].lever))[1] for j in range(1, pin_model.njoints)]
+        if mode == "single":  # the swing foot's front edge too (in double contact its toe patch bends flat)
+            heights.append(toe[1])
         assert min(heights) >= -1e-9
         if mode == "double":
             np.testing.assert_allclose(metatarsal, [geometry.metatarsal_x, 0.0], atol=1e-9)
             sole_dir = (toe - sole) / np.linalg.norm(toe - sole)
             heel_up = -np.arctan2(sole_dir[1], sole_dir[0])
             assert -1e-9 <= heel_up <= geometry.max_heel_up + 1e-9
+
+
+def test_a_swing_toe_below_the_ground_is_not_single_contact(planar_chain, params, geometry, pin_model):
+    """The toe-off pose of double contact (metatarsal point on the ground, heel up 0.9 rad) with a
+    straight plate has its front edge c sin(0.9) = 6.3 cm below the ground (Pinocchio): a double
+    contact configuration, not a single contact one, and no sample or optimum of single contact."""
+    q = toe_off_pose(planar_chain, params, geometry, 0.9)
+    frame, _ = _pinocchio_points(pin_model, q)
+    toe_depth = -frame["left_toe"].translation[1]
+    assert toe_depth == pytest.approx(geometry.patch_c * np.sin(0.9), abs=1e-9)
+    assert frame["left_heel"].translation[1] > 0.05
+    single = ws.ContactKinematics(planar_chain, geometry, "single")
+    assert single.violation(q[:, None])[0] == pytest.approx(toe_depth, abs=1e-9)
+    assert ws.ContactKinematics(planar_chain, geometry, "double").violation(q[:, None])[0] <= 1e-9
+    # the same plate with its toe patch bent flat (as the gait's swing foot just after toe-off) is clear
+    assert single.violation(q[:, None], bend=0.9)[0] <= 1e-9
+    com = np.asarray(planar_chain.com(q)).ravel()
+    reached = ws.COMReach(planar_chain, single).solve(com, q[:, None])
+    assert reached is None or single.violation(reached[:, None])[0] <= 1e-7  # never the toe-down pose itself
 
 
 def test_pinned_point_is_where_the_paper_puts_it(geometry):
@@ -106,10 +129,12 @@ def test_sampled_ranges_converge_to_the_optimized_ones(planar_chain, geometry, m
     assert np.nanmean(fine_gaps) < np.nanmean(coarse_gaps)
 
 
-def test_double_contact_workspace_lies_inside_single(modes):
+def test_double_contact_workspace_lies_inside_single(modes, planar_chain):
     contact_single, _, _, single = modes["single"]
     _, Q_double, _, double = modes["double"]
-    assert contact_single.violation(Q_double).max() <= 1e-9  # every double configuration is a single one
+    # every double contact configuration is a single contact one whose toe patch is bent flat
+    pitch = ws.heel_up_angle(np.asarray(planar_chain.frames(Q_double)[1]).reshape(-1, 7)[:, 6])
+    assert contact_single.violation(Q_double, bend=pitch).max() <= 1e-9
     s = single[(single.method == "optimized") & (single.status == "optimal")].set_index("y_m")
     d = double[(double.method == "optimized") & (double.status == "optimal")].set_index("y_m")
     assert len(d) > 10
