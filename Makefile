@@ -31,7 +31,7 @@ verify: setup
 bench: setup
 	$(BIN)/snakemake --configfile config/config.yaml --cores $(CORES) results/workspace/MANIFEST.single.sha256 \
 		results/workspace/MANIFEST.double.sha256
-	$(BIN)/python -m exobalance.bench --config config/config.yaml
+	$(BIN)/python -m exobalance.bsb.bench --config config/config.yaml
 
 clean:
 	rm -rf results logs .snakemake

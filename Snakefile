@@ -23,6 +23,7 @@ include: "workflow/rules/bsb.smk"
 include: "workflow/rules/actuator_designs.smk"
 include: "workflow/rules/shaping.smk"
 include: "workflow/rules/compare.smk"
+include: "workflow/rules/results_page.smk"
 include: "workflow/rules/verify.smk"
 
 
@@ -40,3 +41,4 @@ rule all:
         rules.shaping_tables.output,
         rules.pe_shaping.output,
         rules.compare.output,
+        rules.results_page.output,

@@ -9,8 +9,7 @@ workspace:
 gait:
   samples_per_second: 50
 bsb:
-  intervals: 6
-  points_per_interval: 6
+  sweep_mesh: {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 2.5}
   check_points_per_interval: 20
   x_window_m: [-0.05, 0.05]
   refine:

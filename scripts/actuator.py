@@ -1,5 +1,6 @@
 """Stage actuator: gear ratio fit, LLA limits in DH joint space, Figure 3 (paper 000 eqs. 1-13)."""
-from exobalance import actuator, figures, model, provenance, stage
+from exobalance.core import figures, stage
+from exobalance.mina import actuator, model
 
 
 def main(smk):
@@ -10,12 +11,8 @@ def main(smk):
     joints = actuator.dh_joints(tables["dh_joint_map"], tables["lla_joint_map"], tables["passive_torque"])
     bounds = model.dh_joint_bounds(model.combined_ranges(tables["joint_ranges"]), tables["dh_joint_map"])
     limits = actuator.joint_limit_samples(joints, lla, bounds, smk.params.limit_samples)
-    prov = provenance.job_provenance(smk, "actuator")
-    provenance.write_table(fit, smk.output.fit, prov)
-    provenance.write_table(limits, smk.output.limits, prov)
     fig = figures.actuator_limits(lla, smk.params.figure_angles_rad, data["output_angle_rad"], data["gear_ratio"])
-    provenance.save_figure(fig, [smk.output.figure_pdf, smk.output.figure_png])
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"fit": fit, "limits": limits}, figures={"figure": fig})
 
 
 if __name__ == "__main__":

@@ -1,13 +1,12 @@
 """Stage actuator_designs: paper 002's actuator generations and Table 1's exoskeleton mass."""
-from exobalance import actuator_designs, provenance, stage
+from exobalance.core import stage
+from exobalance.shaping import actuator_designs
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
-    prov = provenance.job_provenance(smk, "actuator_designs")
-    provenance.write_table(actuator_designs.designs(tables["es_actuator_generations"]), smk.output.designs, prov)
-    provenance.write_table(actuator_designs.exoskeleton_mass(tables["es_exoskeleton_mass"]), smk.output.mass, prov)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"designs": actuator_designs.designs(tables["es_actuator_generations"]),
+                                     "mass": actuator_designs.exoskeleton_mass(tables["es_exoskeleton_mass"])})
 
 
 if __name__ == "__main__":

@@ -2,29 +2,28 @@
 import logging
 
 import pandas as pd
-
-from exobalance import bsb, provenance, stage
+from exobalance import bsb
+from exobalance.core import stage
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    problem = setup.problem(mode, bsb.mesh_from_config(config["bsb"]))
+    problem = setup.problem(mode, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]))
     points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])
-    frames, trajectories = [], []
+    frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # one continuation sweep per grid row
         row = points[:, 1] == y
-        results, table = setup.sweep(problem, points[row], reach[row], direction, log=logging.info)
+        results, table = bsb.sweep(setup, problem, points[row], reach[row], direction, log=logging.info)
         frames.append(table)
         trajectories.append(bsb.trajectory_rows(problem, points[row], direction, results))
-    prov = provenance.job_provenance(smk, "bsb")
+        starts.append(bsb.start_table("sweep", mode, direction, points[row], results, problem.mesh))
     empty = [], direction, []  # a window without points still gives (empty) tables
     results = pd.concat(frames or [bsb.result_rows(problem, *empty, 0)], ignore_index=True)
     trajectories = pd.concat(trajectories or [bsb.trajectory_rows(problem, *empty)], ignore_index=True)
-    provenance.write_table(results, smk.output.results, prov)
-    provenance.write_table(trajectories, smk.output.trajectories, prov)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    starts = pd.concat(starts or [bsb.start_table("sweep", mode, direction, [], [], problem.mesh)], ignore_index=True)
+    stage.write_outputs(smk, tables={"results": results, "trajectories": trajectories, "starts": starts})
 
 
 if __name__ == "__main__":

@@ -1,15 +1,13 @@
 """Stage bsb_convergence: the discretization study's table and figure, its points joined in config order
 (the evidence for bsb.refine)."""
 import pandas as pd
-
-from exobalance import figures, provenance, stage
+from exobalance.core import figures, stage
 
 
 def main(smk):
     table = pd.concat(map(pd.read_parquet, smk.input.points), ignore_index=True)
-    provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "bsb_convergence"))
-    provenance.save_figure(figures.convergence(table), [smk.output.figure_pdf, smk.output.figure_png])
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    starts = pd.concat(map(pd.read_parquet, smk.input.starts), ignore_index=True)
+    stage.write_outputs(smk, tables={"table": table, "starts": starts}, figures={"figure": figures.convergence(table)})
 
 
 if __name__ == "__main__":

@@ -4,35 +4,36 @@ import logging
 
 import numpy as np
 import pandas as pd
-
-from exobalance import bsb, bsb_refine, provenance, stage
+from exobalance import bsb
+from exobalance.core import stage
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
-    config, direction = smk.params.setup, smk.wildcards.direction
+    config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    nlps = bsb_refine.refine_problems(setup, config["bsb"], smk.wildcards.mode)
+    nlps = bsb.refine_problems(setup, config["bsb"], mode)
     problem = nlps.near
     points, _ = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])
     sweep_rows = pd.read_parquet(smk.input.results)
     first_step = pd.concat([pd.read_parquet(path) for path in smk.input.first_step], ignore_index=True)
-    first_results = bsb_refine.first_step_results(first_step, points)
-    frames, trajectories = [], []
+    first_starts = pd.concat([pd.read_parquet(path) for path in smk.input.first_step_starts], ignore_index=True)
+    first_results = bsb.first_step_results(first_step, first_starts, points)
+    frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # grid row by grid row, as the sweeps
         row = np.flatnonzero(points[:, 1] == y)
-        results = bsb_refine.continue_row(setup, nlps, points[row], direction, [first_results[k] for k in row],
-                                          log=logging.info)
-        frames.append(bsb_refine.refined_rows(problem, points[row], direction, results,
-                                              setup.check_points_per_interval, sweep_rows))
-        trajectories.append(bsb_refine.refined_trajectories(problem, points[row], direction, results))
+        results = bsb.continue_row(setup, nlps, points[row], direction, [first_results[k] for k in row],
+                                   log=logging.info)
+        frames.append(bsb.refined_rows(problem, points[row], direction, results, setup.check_points_per_interval,
+                                       sweep_rows))
+        trajectories.append(bsb.refined_trajectories(problem, points[row], direction, results))
+        starts.append(bsb.start_table("refinement", mode, direction, points[row], results, problem.mesh))
     empty = points[:0], direction, []  # a window without points still gives (empty) tables
-    results = pd.concat(frames or [bsb_refine.refined_rows(problem, *empty, 0, sweep_rows)], ignore_index=True)
+    results = pd.concat(frames or [bsb.refined_rows(problem, *empty, 0, sweep_rows)], ignore_index=True)
     trajectories = pd.concat(trajectories or [bsb.trajectory_rows(problem, *empty)], ignore_index=True)
-    prov = provenance.job_provenance(smk, "bsb_refine")
-    provenance.write_table(results, smk.output.results, prov)
-    provenance.write_table(trajectories, smk.output.trajectories, prov)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    starts = pd.concat(starts or [bsb.start_table("refinement", mode, direction, [], [], problem.mesh)],
+                       ignore_index=True)
+    stage.write_outputs(smk, tables={"results": results, "trajectories": trajectories, "starts": starts})
 
 
 if __name__ == "__main__":

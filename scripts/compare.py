@@ -1,7 +1,6 @@
 """Stage compare: the paper's numbers beside ours, as Parquet and as the README's Markdown table."""
 import pandas as pd
-
-from exobalance import compare, provenance, stage
+from exobalance.core import compare, stage
 
 
 def main(smk):
@@ -18,9 +17,8 @@ def main(smk):
             + compare.actuator_design_rows(results["actuator_designs"], results["exoskeleton_mass"],
                                            tables["ref_es_claims"]))
     table = pd.DataFrame(rows, columns=compare.COLUMNS)
-    provenance.write_table(table, smk.output.table, provenance.job_provenance(smk, "compare"))
-    provenance.write_text(compare.to_markdown(table), smk.output.markdown)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"table": table}, texts={"markdown": compare.to_markdown(table),
+                                                            "key_markdown": compare.to_markdown(compare.key_rows(table))})
 
 
 if __name__ == "__main__":

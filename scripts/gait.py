@@ -1,7 +1,7 @@
 """Stage gait: one step's joint and COM trajectories (generated or measured), checks, Figures 9-10."""
 import pandas as pd
-
-from exobalance import chain, figures, gait, model, provenance, stage, workspace
+from exobalance.core import figures, stage
+from exobalance.mina import chain, gait, model, workspace
 
 
 def main(smk):
@@ -24,14 +24,9 @@ def main(smk):
           for mode in workspace.MODES for kind in ("cloud", "xrange", "grid")}
     duration = float(foot["swing_duration_s"] + foot["transfer_duration_s"])
     checks = gait.checks(planar, trajectories, com, contacts, geometry, duration)
-    prov = provenance.job_provenance(smk, "gait")
-    provenance.write_table(trajectories, smk.output.joints, prov)
-    provenance.write_table(com, smk.output.com, prov)
-    provenance.write_table(checks, smk.output.checks, prov)
-    provenance.save_figure(figures.workspaces(ws, com, geometry), [smk.output.fig09_pdf, smk.output.fig09_png])
-    provenance.save_figure(figures.joint_trajectories(trajectories, joints.names),
-                           [smk.output.fig10_pdf, smk.output.fig10_png])
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"joints": trajectories, "com": com, "checks": checks},
+                        figures={"fig09": figures.workspaces(ws, com, geometry),
+                                 "fig10": figures.joint_trajectories(trajectories, joints.names)})
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Stage model: equivalent DH model, DH joint bounds, summary and URDF (paper 000 Table 2-3, eq. 7)."""
-from exobalance import chain, model, pinocchio_model, provenance, stage
+from exobalance.core import stage
+from exobalance.mina import chain, model, pinocchio_model
 
 
 def main(smk):
@@ -8,12 +9,9 @@ def main(smk):
                                                         smk.params.gravity_mps2)
     foot = tables["foot_and_gait"].iloc[0]
     points = pinocchio_model.foot_points(foot["heel_length_a_m"], foot["toe_length_b_m"], params.lengths[0])
-    prov = provenance.job_provenance(smk, "model")
-    provenance.write_table(equivalent, smk.output.equivalent, prov)
-    provenance.write_table(bounds, smk.output.bounds, prov)
-    provenance.write_table(chain.upright_summary(params, tables["dh_joint_map"]), smk.output.summary, prov)
     pinocchio_model.write_urdf(params, smk.output.urdf, points)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"equivalent": equivalent, "bounds": bounds,
+                                     "summary": chain.upright_summary(params, tables["dh_joint_map"])})
 
 
 if __name__ == "__main__":

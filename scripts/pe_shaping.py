@@ -1,8 +1,8 @@
 """Stage pe_shaping: eq. 47's knee and ankle commands on the unilateral exoskeleton (Table 5) along
 the passive gait, for each body-weight-support setting; Figure 18-like plot."""
 import pandas as pd
-
-from exobalance import figures, pe_shaping, provenance, stage
+from exobalance.core import figures, stage
+from exobalance.shaping import pe_shaping
 
 
 def main(smk):
@@ -11,9 +11,7 @@ def main(smk):
     model = pe_shaping.LegModel.from_table(tables["es_pe_shaping_model"], smk.params.heel_length_m,
                                            smk.params.gravity_mps2)
     torques = pe_shaping.torque_commands(orbits[orbits.strategy == "passive"], model, smk.params.settings)
-    provenance.write_table(torques, smk.output.torques, provenance.job_provenance(smk, "pe_shaping"))
-    provenance.save_figure(figures.pe_shaping_torques(torques), [smk.output.fig18_pdf, smk.output.fig18_png])
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"torques": torques}, figures={"fig18": figures.pe_shaping_torques(torques)})
 
 
 if __name__ == "__main__":

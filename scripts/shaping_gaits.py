@@ -3,9 +3,9 @@ import functools
 
 import numpy as np
 import pandas as pd
-
-from exobalance import biped, gaits, provenance, stage, walking
-from exobalance.shaping import Shaping
+from exobalance.core import stage
+from exobalance.shaping import biped, gaits, walking
+from exobalance.shaping.control import Shaping
 
 
 def main(smk):
@@ -22,10 +22,7 @@ def main(smk):
     rows = pd.DataFrame([gaits.summary_row(g, solver.walker, s) for g, s in zip(results, strategies)])
     orbits = pd.concat([gaits.orbit_frame(g, s) for g, s in zip(results, strategies) if g.converged],
                        ignore_index=True)
-    prov = provenance.job_provenance(smk, "shaping_gaits")
-    provenance.write_table(rows, smk.output.gaits, prov)
-    provenance.write_table(orbits, smk.output.orbits, prov)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"gaits": rows, "orbits": orbits})
 
 
 if __name__ == "__main__":

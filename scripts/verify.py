@@ -1,7 +1,7 @@
 """`snakemake --cores 1 verify`: re-hash all outputs against their stage manifests; exit 1 on any change."""
 import sys
 
-from exobalance import provenance
+from exobalance.core import provenance
 
 
 def main(results_dir) -> int:

@@ -1,7 +1,7 @@
 """Stage workspace: the COM workspace of one contact mode, sampled and optimized, and its grid."""
 import numpy as np
-
-from exobalance import chain, model, provenance, stage, workspace
+from exobalance.core import stage
+from exobalance.mina import chain, model, workspace
 
 
 def main(smk):
@@ -18,14 +18,10 @@ def main(smk):
     near_bsb_rows = sorted({round(y + dy, 10) for y in p.bsb_rows_m for dy in p.sensitivity_offsets_m})
     xranges = workspace.x_ranges(planar, contact, Q, coms, p.grid_spacing_m, p.sample_band_m, p.starts, rng,
                                  near_bsb_rows)
-    prov = provenance.job_provenance(smk, "workspace")
-    provenance.write_table(cloud, smk.output.cloud, prov)
-    provenance.write_table(xranges, smk.output.xrange, prov)
-    provenance.write_table(workspace.boundary(coms, p.boundary_bin_m), smk.output.boundary, prov)
     grid = workspace.grid(planar, contact, xranges, Q, coms, p.grid_spacing_m, p.bsb_rows_m, p.bsb_all_rows,
                           p.starts)
-    provenance.write_table(grid, smk.output.grid, prov)
-    provenance.write_manifest(smk.output.manifest, smk.output)
+    stage.write_outputs(smk, tables={"cloud": cloud, "xrange": xranges,
+                                     "boundary": workspace.boundary(coms, p.boundary_bin_m), "grid": grid})
 
 
 if __name__ == "__main__":

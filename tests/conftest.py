@@ -4,9 +4,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
-from exobalance import chain, model, pinocchio_model, tables
-from exobalance import workspace as ws
+from exobalance.core import tables
+from exobalance.mina import chain, model, pinocchio_model
+from exobalance.mina import workspace as ws
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())

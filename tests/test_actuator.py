@@ -4,8 +4,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-
-from exobalance import actuator
+from exobalance.mina import actuator
 
 PUBLISHED = [41.14, -42.75, -47.03, -12.84]
 

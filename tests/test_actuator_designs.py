@@ -1,11 +1,9 @@
 """Paper 002's actuator generations: hand-computed values from the stated specs."""
 import pandas as pd
 import pytest
-
-from exobalance import actuator_designs
-from exobalance.tables import load_table
-
 from conftest import REPO
+from exobalance.core.tables import load_table
+from exobalance.shaping import actuator_designs
 
 TABLES = REPO / "config" / "tables" / "energy_shaping"
 

@@ -1,21 +1,20 @@
-"""The benchmark (issue 4, item 8): its envelope comparison on hand-built rows, and the baseline
+"""The benchmark: its envelope comparison on hand-built rows, and the baseline
 resuming after a kill."""
 import copy
 
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import CONFIG
-from exobalance import bench, bsb
-from exobalance import workspace as ws
+from exobalance import bsb
+from exobalance.bsb import bench
+from exobalance.mina import workspace as ws
 
 
 def _rows(entries):
     """entries: (direction, com_x_m, status, v_extreme_mps)."""
     return pd.DataFrame([{"mode": "single", "direction": d, "com_x_m": x, "com_y_m": 1.0, "status": s,
-                          "v_extreme_mps": v, "best_start": "static", "iterations": 10, "solve_s": 1.0,
-                          "return_statuses": ""} for d, x, s, v in entries])
+                          "v_extreme_mps": v, "best_start": "static", "iterations": 10, "solve_s": 1.0} for d, x, s, v in entries])
 
 
 def test_the_envelope_comparison_flags_smaller_and_lost_points_in_the_directions_sense():

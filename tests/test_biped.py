@@ -3,16 +3,14 @@ of positions and energies, skew symmetry, energy balance along a simulated phase
 import casadi as ca
 import numpy as np
 import pytest
+from conftest import REPO
+from exobalance.core.tables import load_table
+from exobalance.shaping import biped, walking
+from exobalance.shaping.control import B, Shaping
 from scipy.integrate import solve_ivp
 
-from exobalance import biped, walking
-from exobalance.shaping import B, Shaping
-from exobalance.tables import load_table
-
-from conftest import REPO
-
 TABLES = REPO / "config" / "tables" / "energy_shaping"
-SEED_Q = np.array([0, 0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025])  # ../shared/REFERENCE.md
+SEED_Q = np.array([0, 0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025])  # the seed state of docs/energy_shaping.md
 SEED_QD = np.array([0, 0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144])
 RNG = np.random.default_rng(2018)
 
@@ -35,7 +33,7 @@ def random_states(n):
 
 
 def test_total_mass_and_conventions(model):
-    """60.75 kg (REFERENCE.md); the REFERENCE's post-heel-strike state in our conventions has the
+    """60.75 kg (docs/energy_shaping.md); the seed post-heel-strike state in our conventions has the
     trailing toe on the slope, the trailing heel just above it and the hip at a walking height."""
     assert model.params.total_mass == pytest.approx(60.75)
     pts = model.points(SEED_Q, "heel")

@@ -1,4 +1,4 @@
-"""The BSB NLP prototype (issue 4): B-spline mesh, constraints on a known case (the static one),
+"""The BSB NLP: B-spline mesh, constraints on a known case (the static one),
 the independent Pinocchio check, and the three outcomes."""
 import copy
 import os
@@ -8,11 +8,13 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-
 from conftest import CONFIG, toe_off_pose
-from exobalance import actuator, bsb, bsb_check, bsb_refine
-from exobalance import pinocchio_model as pm
-from exobalance import workspace as ws
+from exobalance import bsb
+from exobalance.bsb import check as bsb_check
+from exobalance.bsb import method as bsb_method
+from exobalance.mina import actuator
+from exobalance.mina import pinocchio_model as pm
+from exobalance.mina import workspace as ws
 
 TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0,
                                   length_m=1e-3, rate=1e-3)
@@ -31,6 +33,17 @@ def parts(paper_tables, planar_chain, params, foot):
     contact = ws.ContactKinematics(planar_chain, geometry, "single")
     problem = bsb.BSBProblem(planar_chain, joints, lla, contact, geometry, limits, SMALL)
     return geometry, problem, pin_model, contact
+
+
+def _statuses(result) -> str:
+    """start:IPOPT status of each of a result's starts, for finding a status in them."""
+    return ";".join(f"{a['start']}:{a['return_status']}" for a in result["attempts"])
+
+
+def _attempt(start, status, iterations=1, v=np.nan):
+    """A start record as starts.record gives it, for stubbed solvers."""
+    return {"start": start, "return_status": status, "iterations": iterations, "v_mps": v,
+            "max_violation": np.nan if np.isnan(v) else 0.1, "solve_s": 0.0, "passed": not np.isnan(v)}
 
 
 def test_mesh_basis_is_a_partition_of_unity_with_consistent_derivatives():
@@ -131,12 +144,14 @@ def test_three_outcomes(parts, planar_chain):
                             {"ipopt.max_iter": 1})
     failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach), None)],
                              TOLERANCES, 10)
-    assert failed["status"] == "solver_failure" and "Maximum_Iterations_Exceeded" in failed["return_statuses"]
-    assert failed["return_statuses"].split(":")[2:5] == ["1", "nan", "nan"]  # no solution: no v, no check
+    (attempt,) = failed["attempts"]
+    assert failed["status"] == "solver_failure" and attempt["return_status"] == "Maximum_Iterations_Exceeded"
+    assert attempt["iterations"] == 1 and np.isnan(attempt["v_mps"]) and np.isnan(attempt["max_violation"])
+    assert not attempt["passed"]  # no solution: no v, no check
 
 
 def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain):
-    """REFERENCE.md: optima that meet every constraint at the collocation points can break them
+    """Optima that meet every constraint at the collocation points can break them
     between the points. On the 4-interval, 3-point mesh IPOPT reports success at every point of a
     sweep, the independent check rejects each one, and each is kept as a solver failure."""
     _, problem, pin_model, contact = parts
@@ -145,18 +160,18 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
     results = bsb.sweep_row(problem, pin_model, points, reach, -1.0, TOLERANCES, 10)
     assert len(results) == 3
     for result in results:
-        assert "Solve_Succeeded" in result["return_statuses"]
+        assert "Solve_Succeeded" in _statuses(result)
         assert result["status"] == "solver_failure" and result["check"]["max_violation"] > 1.0
         assert np.isnan(result["v_extreme_mps"])
 
 
 def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, planar_chain):
-    """The coarse mesh's optimum at X = 0.04 m fails the check between the points (21 times the
-    tolerance); with retry margins (here 15 tolerances: the coarse mesh needs large ones) the same
+    """The coarse mesh's optimum at X = 0.00 m backward fails the check between the points (113 times
+    the tolerance); with retry margins (here 15 tolerances: the coarse mesh needs large ones) the same
     NLP is solved once more from it inside tighter bounds, recorded as start 'retry', and that
     solution passes the check."""
     geometry, problem, pin_model, contact = parts
-    point = np.array([0.04, 0.98])
+    point = np.array([0.0, 0.98])
     start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
     retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
@@ -167,14 +182,15 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, p
     assert np.all(lower[n_boundary:] >= retrying.lbg[n_boundary:])
     plain = bsb.solve_point(problem, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 10
-    assert "retry" not in plain["return_statuses"]
+    assert "retry" not in _statuses(plain)
     result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
-    # each start's record: start:status:iterations:v:largest violation:seconds (the same first solve)
-    first, retry = [record.split(":") for record in result["return_statuses"].split(";")]
-    assert first[:5] == plain["return_statuses"].split(":")[:5] and first[0] == "static"
-    assert float(first[4]) == pytest.approx(plain["check"]["max_violation"], rel=1e-2)
-    assert retry[:2] == ["retry", "Solve_Succeeded"] and float(retry[4]) <= 1.0
-    assert float(retry[3]) == pytest.approx(result["v_extreme_mps"], abs=1e-6) and float(retry[5]) > 0
+    # each start's record (the same first solve)
+    first, retry = result["attempts"]
+    same = ["start", "return_status", "iterations", "v_mps", "max_violation", "passed"]
+    assert [first[k] for k in same] == [plain["attempts"][0][k] for k in same] and first["start"] == "static"
+    assert first["max_violation"] == pytest.approx(plain["check"]["max_violation"], rel=1e-12)
+    assert (retry["start"], retry["return_status"]) == ("retry", "Solve_Succeeded") and retry["passed"]
+    assert retry["v_mps"] == pytest.approx(result["v_extreme_mps"], abs=1e-12) and retry["solve_s"] > 0
     assert result["starts"] == 2 and result["status"] == "balanced" and result["best_start"] == "retry"
     assert result["check"]["max_violation"] <= 1.0
     # a balanced retry is a smaller boundary than the rejected optimum (tighter bounds)
@@ -239,15 +255,15 @@ def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_
     monkeypatch.setattr(problem, "solve", crash_at_the_middle)
     results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
     assert len(results) == 3
-    assert results[1]["status"] == "solver_failure" and "simulated crash" in results[1]["return_statuses"]
-    assert all("Solve_Succeeded" in results[k]["return_statuses"] for k in (0, 2))
+    assert results[1]["status"] == "solver_failure" and "simulated crash" in _statuses(results[1])
+    assert all("Solve_Succeeded" in _statuses(results[k]) for k in (0, 2))
     monkeypatch.undo()
     slow = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
                           {"ipopt.max_wall_time": 1e-3})
     timed_out = bsb.solve_point(slow, pin_model, points[0], 1.0, [("static", slow.static_start(reach[0]), None)],
                                 TOLERANCES, 10)
     assert timed_out["status"] == "solver_failure"
-    assert "Maximum_WallTime_Exceeded" in timed_out["return_statuses"]
+    assert "Maximum_WallTime_Exceeded" in _statuses(timed_out)
 
 
 def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
@@ -270,10 +286,10 @@ def test_a_hanging_or_dying_solve_is_ended_and_recorded_and_the_sweep_goes_on(pa
     start = time.perf_counter()
     results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
     assert time.perf_counter() - start < 40
-    assert "Solve_Succeeded" in results[0]["return_statuses"] and results[0]["check"] is not None
-    assert results[1]["status"] == "solver_failure" and "hard time limit" in results[1]["return_statuses"]
+    assert "Solve_Succeeded" in _statuses(results[0]) and results[0]["check"] is not None
+    assert results[1]["status"] == "solver_failure" and "hard time limit" in _statuses(results[1])
     assert results[1]["solve_s"] >= 5.0  # the time spent until the kill is recorded
-    assert results[2]["status"] == "solver_failure" and "exit code 3" in results[2]["return_statuses"]
+    assert results[2]["status"] == "solver_failure" and "exit code 3" in _statuses(results[2])
 
 
 def test_a_solve_dies_with_the_process_that_started_it(parts, planar_chain, monkeypatch, tmp_path):
@@ -376,7 +392,7 @@ def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, 
 
 
 def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
-    """bsb_refine.stored_solution (the refinement's and the convergence study's start) recovers a solution's decision variables from its stored
+    """bsb.stored_solution (the refinement's and the convergence study's start) recovers a solution's decision variables from its stored
     trajectory rows (DH angles and trailing wrench at the collocation times)."""
     geometry, problem, _, contact = parts
     rng = np.random.default_rng(3)
@@ -392,26 +408,28 @@ def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
         result = {"x": x, "status": "balanced"}
         rows = bsb.trajectory_rows(prob, np.array([[-0.02, 0.98]]), "backward", [result])
         assert rows.notna().all().all()  # (a near-straight trailing knee: small perturbations keep the loop closed)
-        recovered = bsb_refine.stored_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward",
+        recovered = bsb.stored_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward",
                                                (-0.02, 0.98))
         np.testing.assert_allclose(recovered, x, atol=1e-8)
-        assert bsb_refine.stored_solution(prob, SMALL, rows, "forward", (-0.02, 0.98)) is None
-        assert bsb_refine.stored_solution(prob, SMALL, rows, "backward", (-0.02, 1.0)) is None
+        assert bsb.stored_solution(prob, SMALL, rows, "forward", (-0.02, 0.98)) is None
+        assert bsb.stored_solution(prob, SMALL, rows, "backward", (-0.02, 1.0)) is None
     nothing_kept = bsb.trajectory_rows(problem, np.array([[-0.02, 0.98]]), "backward", [{"x": None}])
-    assert bsb_refine.stored_solution(problem, SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
+    assert bsb.stored_solution(problem, SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
 
 
 SWEEP = bsb.Mesh(horizon=2.0, intervals=6, points_per_interval=6, grading=2.5)  # the smoke run's
 
 
+def _mesh_entry(mesh: bsb.Mesh) -> dict:
+    return {"horizon_s": mesh.horizon, "intervals": mesh.intervals, "points_per_interval": mesh.points_per_interval,
+            "grading": mesh.grading}
+
+
 def _refine_config(refined: bsb.Mesh) -> dict:
     """The paper config with the sweep on SWEEP and single contact refined on `refined`."""
     config = copy.deepcopy(CONFIG)
-    config["bsb"].update(horizon_s=SWEEP.horizon, intervals=SWEEP.intervals, grading=SWEEP.grading,
-                         points_per_interval=SWEEP.points_per_interval, check_points_per_interval=20)
-    config["bsb"]["refine"]["single"] = {"horizon_s": refined.horizon, "intervals": refined.intervals,
-                                         "points_per_interval": refined.points_per_interval,
-                                         "grading": refined.grading}
+    config["bsb"].update(sweep_mesh=_mesh_entry(SWEEP), check_points_per_interval=20)
+    config["bsb"]["refine"]["single"] = _mesh_entry(refined)
     return config
 
 
@@ -425,40 +443,40 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     _, _, _, contact = parts
     config = _refine_config(refined)
     setup = bsb.Setup.from_config(paper_tables, config)
-    points = np.array([[0.0, 0.98], [0.6, 0.98], [0.8, 0.98]])  # the last two: far in front of the foot
+    points = np.array([[0.0, 0.98], [0.6, 0.98], [1.0, 0.98]])  # the last two: far in front of the foot
     reach = np.array([_upright_near(planar_chain, contact, points[0])] * 3)
     sweep_problem = setup.problem("single", SWEEP)
-    sweep_results, sweep_rows = setup.sweep(sweep_problem, points, reach, "forward")
+    sweep_results, sweep_rows = bsb.sweep(setup, sweep_problem, points, reach, "forward")
     assert list(sweep_rows["status"]) == ["balanced", "no_balanced_state", "no_balanced_state"]
     trajectories = bsb.trajectory_rows(sweep_problem, points, "forward", sweep_results)
-    nlps = bsb_refine.refine_problems(setup, config["bsb"], "single")
+    nlps = bsb.refine_problems(setup, config["bsb"], "single")
     problem = nlps.near
-    results = bsb_refine.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
-    assert results[0]["return_statuses"].startswith("sweep:") and ";static:" in results[0]["return_statuses"]
-    assert ";rest:" in results[0]["return_statuses"]  # the paper config: single contact's rest start
+    results = bsb.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
+    kinds = [a["start"] for a in results[0]["attempts"]]
+    assert kinds[0] == "sweep" and {"static", "rest"} <= set(kinds)  # the paper config: single contact's rest start
     assert results[0]["status"] == "balanced" and results[0]["check"]["max_violation"] <= 1.0
     static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.static_start(reach[0]), None)],
                              setup.tolerances, 20)
     assert static["status"] == "balanced" and results[0]["v_extreme_mps"] >= static["v_extreme_mps"] - 1e-9
-    end = bsb_refine.stored_final_configuration(problem, trajectories, "forward", points[0])
+    end = bsb.stored_final_configuration(problem, trajectories, "forward", points[0])
     np.testing.assert_allclose(end, sweep_problem.states(sweep_results[0]["x"], np.array([SWEEP.horizon]))[0][-1],
                                atol=1e-12)  # the sweep optimum's state at t_f
     rest = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("rest", nlps.cold.static_start(end), None)],
                            setup.tolerances, 20)
     assert rest["status"] == "balanced" and results[0]["v_extreme_mps"] >= rest["v_extreme_mps"] - 1e-9
-    assert results[1]["return_statuses"].startswith("neighbour:") and results[1]["status"] == "no_balanced_state"
+    assert results[1]["attempts"][0]["start"] == "neighbour" and results[1]["status"] == "no_balanced_state"
     assert results[2] is None
-    table = bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows)
-    assert list(table.columns) == bsb.RESULT_COLUMNS + ["refined"] + [f"sweep_{c}" for c in bsb_refine.SWEEP_COLUMNS]
+    table = bsb.refined_rows(problem, points, "forward", results, 20, sweep_rows)
+    assert list(table.columns) == bsb.RESULT_COLUMNS + ["refined"] + [f"sweep_{c}" for c in bsb.SWEEP_COLUMNS]
     assert list(table["refined"]) == [True, True, False]
     assert list(table["intervals"]) == [refined.intervals] * 2 + [SWEEP.intervals]  # each row's own mesh
-    assert table.loc[2, "return_statuses"] == sweep_rows.loc[2, "return_statuses"]
+    assert table.loc[2, ["iterations", "starts", "best_start"]].tolist() == sweep_rows.loc[2, ["iterations", "starts", "best_start"]].tolist()
     assert list(table["sweep_status"]) == list(sweep_rows["status"])
     np.testing.assert_array_equal(table["sweep_v_extreme_mps"], sweep_rows["v_extreme_mps"])
-    kept = bsb_refine.refined_trajectories(problem, points, "forward", results)
+    kept = bsb.refined_trajectories(problem, points, "forward", results)
     assert set(kept["com_x_m"]) == {0.0} and len(kept) == len(refined.collocation_times())  # infeasible: no trajectory
     with pytest.raises(ValueError, match="lack the points"):
-        bsb_refine.refined_rows(problem, points, "forward", results, 20, sweep_rows.iloc[:1])
+        bsb.refined_rows(problem, points, "forward", results, 20, sweep_rows.iloc[:1])
     if refined != SWEEP:
         return
     assert results[0]["v_extreme_mps"] == pytest.approx(sweep_rows.loc[0, "v_extreme_mps"], rel=1e-4)
@@ -470,9 +488,11 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
         return solve(point, direction, x0, *args)
 
     monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
-    fallback = bsb_refine.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
+    fallback = bsb.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
-    assert fallback["return_statuses"].startswith("sweep:error: crash:0:nan:nan:") and ";static:" in fallback["return_statuses"]
+    crashed = fallback["attempts"][0]
+    assert (crashed["start"], crashed["return_status"], crashed["iterations"]) == ("sweep", "error: crash", 0)
+    assert np.isnan(crashed["v_mps"]) and "static" in [a["start"] for a in fallback["attempts"]]
     best = max((static, rest), key=lambda r: r["v_extreme_mps"])
     assert fallback["status"] == "balanced" and fallback["best_start"] == best["best_start"]
     assert fallback["v_extreme_mps"] == pytest.approx(best["v_extreme_mps"], rel=1e-9)
@@ -483,10 +503,10 @@ def test_below_chord_finds_points_under_their_neighbours_chord():
     chord of (0, 1.0) and (0.04, 0.92), 0.94; a NaN (not balanced) neighbour or point is not tested."""
     x = np.array([0.0, 0.03, 0.04, 0.06, 0.08])
     concave = 1.0 - 50.0 * x**2  # 1.0, 0.955, 0.92, 0.82, 0.68
-    assert list(bsb_refine.below_chord(x, concave)) == []
-    assert list(bsb_refine.below_chord(x, np.where(x == 0.03, 0.90, concave))) == [1]
-    assert list(bsb_refine.below_chord(x, np.array([np.nan, 0.1, 0.6, np.nan, 0.4]))) == []
-    assert list(bsb_refine.below_chord(x[:2], np.array([1.0, 0.0]))) == []
+    assert list(bsb.below_chord(x, concave)) == []
+    assert list(bsb.below_chord(x, np.where(x == 0.03, 0.90, concave))) == [1]
+    assert list(bsb.below_chord(x, np.array([np.nan, 0.1, 0.6, np.nan, 0.4]))) == []
+    assert list(bsb.below_chord(x[:2], np.array([1.0, 0.0]))) == []
 
 
 class _Stub:
@@ -497,12 +517,12 @@ class _Stub:
 def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
     """refine_row forward on n points 2 cm apart with bsb.solve_point replaced by `solve_point`;
     a start's x is the index of the point it belongs to (the static start's: -1)."""
-    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
+    monkeypatch.setattr(bsb_method, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
     problem = _Stub(static_start=lambda reach: np.array([-1]))
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
-    return bsb_refine.refine_row(setup, bsb_refine.RefineNLPs(problem, problem), SWEEP, points, np.zeros(n),
+    return bsb.refine_row(setup, bsb.RefineNLPs(problem, problem), SWEEP, points, np.zeros(n),
                                  "forward", None)
 
 
@@ -522,7 +542,7 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
         v = {"sweep": v_sweep[i], "chord": 0.97 if gain and int(x0[0]) == 0 else 0.5}.get(name, np.nan)
         status = "solver_failure" if np.isnan(v) else "balanced"
         return {"status": status, "v_extreme_mps": v, "x": np.array([i]), "best_start": name, "starts": 1,
-                "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
+                "iterations": 1, "solve_s": 0.0, "attempts": [_attempt(name, "x")]}
 
     results = _refine_stubbed_row(monkeypatch, solve_point, 4)
     assert calls[:8] == [(name, i, i if name == "sweep" else -1) for i in range(4) for name in ("sweep", "static")]
@@ -543,17 +563,17 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
         calls.append((name, i, float(x0[0])))
         v = {"sweep": 0.8, "static": 0.7, "rest": [0.75, 0.9, np.nan][i]}[name]
         return {"status": "solver_failure" if np.isnan(v) else "balanced", "v_extreme_mps": v, "x": np.array([i]),
-                "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0, "return_statuses": f"{name}:x"}
+                "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0, "attempts": [_attempt(name, "x")]}
 
-    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point: np.array([0.0]))
-    monkeypatch.setattr(bsb_refine, "stored_final_configuration",
+    monkeypatch.setattr(bsb_method, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([0.0]))
+    monkeypatch.setattr(bsb_method, "stored_final_configuration",
                         lambda problem, traj, d, point: np.array([100.0 + round(point[0] / 0.02)]))
     problem = _Stub(static_start=lambda q: np.array([q[0] + 0.5]))  # marks the configuration it starts at
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(3)])
     reach = np.array([[10.0 + i] for i in range(3)])
-    results = bsb_refine.refine_points(setup, bsb_refine.RefineNLPs(problem, problem, rest_start=True), SWEEP,
+    results = bsb.refine_points(setup, bsb.RefineNLPs(problem, problem, rest_start=True), SWEEP,
                                        points, reach, "forward", None, range(3))
     assert calls == [c for i in range(3) for c in (("sweep", i, 0.0), ("static", i, 10.5 + i), ("rest", i, 100.5 + i))]
     assert [r["best_start"] for r in results] == ["sweep", "rest", "sweep"]
@@ -576,7 +596,7 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
         v = v_sweep[i] if name != "chord" else v_sweep[i] + (step if {i, j} == {1, 2} else -0.2)
         return {"status": "balanced" if name != "static" else "solver_failure", "v_extreme_mps": v,
                 "x": np.array([i]), "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0,
-                "return_statuses": f"{name}:x"}
+                "attempts": [_attempt(name, "x")]}
 
     results = _refine_stubbed_row(monkeypatch, solve_point, 5)
     chord = calls[10:]
@@ -604,42 +624,49 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
         v = {"sweep": [1.0, 0.5, 0.9, np.nan, 0.7, 0.6][i], "static": 0.55 if i != 2 else np.nan}.get(name, 0.8)
         if np.isnan(v):
             return {"status": "solver_failure", "v_extreme_mps": np.nan, "x": None, "check": None, "best_start": "",
-                    "starts": 1, "iterations": 300, "solve_s": 0.5, "return_statuses": f"{name}:Maximum_Iterations_Exceeded:300"}
+                    "starts": 1, "iterations": 300, "solve_s": 0.5,
+                    "attempts": [_attempt(name, "Maximum_Iterations_Exceeded", 300)]}
         check = {"violations": {"joint_limit": 1e-4}, "max_violation": 0.1 * i, "worst_category": "joint_limit",
                  "final_vertical_reaction_N": 1124.9, "v_check_mps": v + 1e-6}
         return {"status": "balanced", "v_extreme_mps": v, "x": solutions[i] * (2.0 if name == "static" else 1.0),
                 "check": check, "best_start": name, "starts": 1, "iterations": 10 + i, "solve_s": 0.25,
-                "return_statuses": f"{name}:Solve_Succeeded:{10 + i}"}
+                "attempts": [_attempt(name, "Solve_Succeeded", 10 + i, v)]}
 
-    monkeypatch.setattr(bsb_refine, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_refine, "stored_solution", lambda problem, mesh, traj, d, point:
+    monkeypatch.setattr(bsb_method, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point:
                         solutions[round(point[0] / 0.02)] if sweep_status[round(point[0] / 0.02)] == "balanced" else None)
     problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, contact=_Stub(mode="single"), double=False)
-    nlps, setup = bsb_refine.RefineNLPs(problem, problem), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    nlps, setup = bsb.RefineNLPs(problem, problem), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
     sweep_rows = pd.DataFrame({"com_x_m": points[:, 0], "com_y_m": points[:, 1], "status": sweep_status,
-                               **{c: 0 for c in bsb.RESULT_COLUMNS + bsb_refine.SWEEP_COLUMNS
+                               **{c: 0 for c in bsb.RESULT_COLUMNS + bsb.SWEEP_COLUMNS
                                   if c not in ("com_x_m", "com_y_m", "status")}})
 
-    one_process = bsb_refine.refine_row(setup, nlps, SWEEP, points, np.zeros(n), "forward", None)
+    one_process = bsb.refine_row(setup, nlps, SWEEP, points, np.zeros(n), "forward", None)
     one_process_calls, calls[:] = list(calls), []
-    parts = [bsb_refine.part_indices(points, sweep_rows, 2, part) for part in range(2)]
+    parts = [bsb.part_indices(points, sweep_rows, 2, part) for part in range(2)]
     assert [list(p) for p in parts] == [[0, 2, 5], [1, 4]]
     for part, indices in enumerate(parts):
-        results = bsb_refine.refine_points(setup, nlps, SWEEP, points, np.zeros(n), "forward", None, indices)
-        bsb_refine.first_step_table(points, results).to_parquet(tmp_path / f"part{part}.parquet")
-    first_step = pd.concat([pd.read_parquet(tmp_path / f"part{part}.parquet") for part in range(2)], ignore_index=True)
-    in_parts = bsb_refine.continue_row(setup, nlps, points, "forward", bsb_refine.first_step_results(first_step, points))
+        results = bsb.refine_points(setup, nlps, SWEEP, points, np.zeros(n), "forward", None, indices)
+        bsb.first_step_table(points, results).to_parquet(tmp_path / f"part{part}.parquet")
+        bsb.start_table("refinement", "single", "forward", points, results, SWEEP).to_parquet(
+            tmp_path / f"part{part}_starts.parquet")
+    first_step, first_starts = (pd.concat([pd.read_parquet(tmp_path / f"part{part}{kind}.parquet") for part in range(2)],
+                                          ignore_index=True) for kind in ("", "_starts"))
+    in_parts = bsb.continue_row(setup, nlps, points, "forward", bsb.first_step_results(first_step, first_starts, points))
 
     assert sorted(calls) == sorted(one_process_calls) and ("neighbour", 3, tuple(solutions[2])) in calls
     for a, b in zip(one_process, in_parts):
         assert a["status"] == b["status"] and (a["x"] is None) == (b["x"] is None)
         if a["x"] is not None:
             assert a["x"].tobytes() == b["x"].tobytes()
-    assert in_parts[2]["return_statuses"].endswith("static:Maximum_Iterations_Exceeded:300")
-    tables = [bsb_refine.refined_rows(problem, points, "forward", r, 20, sweep_rows) for r in (one_process, in_parts)]
+    assert [a["start"] for a in in_parts[2]["attempts"]] == ["sweep", "static"]
+    pd.testing.assert_frame_equal(pd.DataFrame(in_parts[2]["attempts"]).astype({"start": str}),  # read back from
+                                  pd.DataFrame(one_process[2]["attempts"]).astype({"start": str}))  # the parts' starts
+    assert in_parts[2]["attempts"][-1]["return_status"] == "Maximum_Iterations_Exceeded"
+    tables = [bsb.refined_rows(problem, points, "forward", r, 20, sweep_rows) for r in (one_process, in_parts)]
     pd.testing.assert_frame_equal(*tables)
     with pytest.raises(ValueError, match="refined twice"):
-        bsb_refine.first_step_results(pd.concat([first_step, first_step.iloc[:1]]), points)
+        bsb.first_step_results(pd.concat([first_step, first_step.iloc[:1]]), first_starts, points)
     with pytest.raises(ValueError, match="not grid points"):
-        bsb_refine.first_step_results(first_step, points[1:])
+        bsb.first_step_results(first_step, first_starts, points[1:])

@@ -2,8 +2,7 @@
 import numpy as np
 import pandas as pd
 import pytest
-
-from exobalance import bsb_summary
+from exobalance.bsb import summary as bsb_summary
 
 
 def results(mode, rows):
@@ -81,43 +80,45 @@ def test_summary_and_paper_rows():
 
 
 def _point(x, best_start, attempts, direction="forward", status="balanced"):
-    """A BSB table row whose return_statuses are bsb.attempt_record's of the attempts
-    (start, status, iterations, v, violation or None when not checked, seconds)."""
+    """The starts table of one point whose solve_point result had these attempts (start, status,
+    iterations, v, violation or None when not checked, seconds)."""
     from exobalance import bsb
-    records = [bsb.attempt_record({"start": s, "return_status": st, "iterations": it, "v": v, "solve_s": sec,
-                                   **({"check": {"max_violation": viol}} if viol is not None else {})})
+    from exobalance.bsb import starts
+    records = [starts.record({"start": s, "return_status": st, "iterations": it, "v": v, "solve_s": sec,
+                              **({"check": {"max_violation": viol}} if viol is not None else {})})
                for s, st, it, v, viol, sec in attempts]
-    return {"mode": "single", "direction": direction, "com_x_m": x, "com_y_m": 1.0, "intervals": 80,
-            "points_per_interval": 4, "status": status, "best_start": best_start, "return_statuses": ";".join(records)}
+    result = {"status": status, "best_start": best_start, "attempts": records}
+    return starts.table("sweep", "single", direction, [(x, 1.0)], [result], bsb.Mesh(2.0, 80, 4, 2.5))
 
 
-def test_starts_reads_every_start_record_back():
-    """Each start of a point becomes a row with its outcome, work, value and check; an error
-    message with ':' and ';' in it stays one start; the point's value is marked where it came from."""
-    table = pd.DataFrame([_point(0.1, "static", [("sweep", "Solve_Succeeded", 245, 1.2, 0.5, 12.3),
-                                                 ("static", "error: a; b:c", 0, np.nan, None, 0.001),
-                                                 ("static", "Solve_Succeeded", 100, 1.3, 0.9, 5.0),
-                                                 ("retry", "Solve_Succeeded", 50, 1.4, 2.0, 3.0)])])
-    rows = bsb_summary.starts(table, "sweep")
-    assert rows["start"].tolist() == ["sweep", "static", "static", "retry"]
+def test_the_starts_table_holds_every_start_of_a_point():
+    """Each start of a point is a row with its outcome, work, value and check, in order; the point's
+    value is marked where it came from; the records read back unchanged; a point not solved (None)
+    has no rows, an unbalanced one no best start."""
+    from exobalance.bsb import starts
+    attempts = [("sweep", "Solve_Succeeded", 245, 1.2, 0.5, 12.3), ("static", "error: a; b:c", 0, np.nan, None, 0.001),
+                ("static", "Solve_Succeeded", 100, 1.3, 0.9, 5.0), ("retry", "Solve_Succeeded", 50, 1.4, 2.0, 3.0)]
+    rows = _point(0.1, "static", attempts)
+    assert list(rows.columns) == starts.COLUMNS
+    assert rows["start"].tolist() == ["sweep", "static", "static", "retry"] and rows["order"].tolist() == [0, 1, 2, 3]
     assert rows["return_status"].tolist() == ["Solve_Succeeded", "error: a; b:c", "Solve_Succeeded", "Solve_Succeeded"]
     assert rows["iterations"].tolist() == [245, 0, 100, 50]
     assert rows["v_mps"].iloc[[0, 2, 3]].tolist() == [1.2, 1.3, 1.4] and np.isnan(rows["v_mps"].iloc[1])
     assert rows["passed"].tolist() == [True, False, True, False]  # the retry's 1.4 fails the check
     assert rows["best"].tolist() == [False, False, True, False]
     assert rows["solve_s"].tolist() == pytest.approx([12.3, 0.001, 5.0, 3.0])
-    with pytest.raises(ValueError, match="x=0.1.*older run"):
-        bsb_summary.starts(table.assign(return_statuses="sweep:Solve_Succeeded:245"), "sweep")  # the old format
-    refined = bsb_summary.starts(pd.concat([table.assign(refined=True), table.assign(refined=False, com_x_m=0.2)]),
-                                 "refinement")  # a refined table's unrefined rows carry the sweep's records
-    assert set(refined["com_x_m"]) == {0.1} and set(refined["level"]) == {"refinement"}
+    assert rows["intervals"].unique().tolist() == [80] and set(rows["level"]) == {"sweep"}
+    back = starts.attempts(rows.iloc[::-1])
+    assert [a["start"] for a in back] == ["sweep", "static", "static", "retry"] and back[1]["return_status"] == "error: a; b:c"
+    assert not _point(0.1, "static", attempts, status="solver_failure")["best"].any()
+    assert starts.table("sweep", "single", "forward", [(0.1, 1.0)], [None], None).empty
 
 
 def test_start_summary_counts_work_and_what_only_that_start_found():
     """Hand-computed: at X = 0 rest is best by 0.05 over static; at X = 0.1 only static passes
     (sweep's optimum fails the check); backward at X = 0 the sweep's -0.8 beats static's -0.7
     by 0.1 in d x v."""
-    table = pd.DataFrame([
+    table = pd.concat([
         _point(0.0, "rest", [("sweep", "Solve_Succeeded", 100, 1.0, 0.2, 10.0),
                              ("static", "Solve_Succeeded", 200, 1.2, 0.3, 20.0),
                              ("rest", "Solve_Succeeded", 150, 1.25, 0.1, 15.0)]),
@@ -126,7 +127,7 @@ def test_start_summary_counts_work_and_what_only_that_start_found():
                                ("rest", "Infeasible_Problem_Detected", 90, np.nan, None, 9.0)]),
         _point(0.0, "sweep", [("sweep", "Solve_Succeeded", 80, -0.8, 0.0, 8.0),
                               ("static", "Solve_Succeeded", 300, -0.7, 0.0, 30.0)], direction="backward")])
-    summary = bsb_summary.start_summary(bsb_summary.starts(table, "sweep")).set_index(["direction", "start"])
+    summary = bsb_summary.start_summary(table).set_index(["direction", "start"])
     rest, static, sweep = (summary.loc[("forward", s)] for s in ("rest", "static", "sweep"))
     assert (rest["solves"], rest["iterations"], rest["solve_s"]) == (2, 240, pytest.approx(24.0))
     assert (rest["best_points"], rest["sole_best_points"], rest["only_balanced_points"]) == (1, 1, 0)

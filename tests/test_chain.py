@@ -2,8 +2,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-
-from exobalance import pinocchio_model as pm
+from exobalance.mina import pinocchio_model as pm
 
 N_STATES = 250
 RTOL = 1e-9
@@ -82,7 +81,7 @@ def test_frames_match_pinocchio_placements(planar_chain, pin_model, states, poin
 
 def test_upright_pose_by_hand(planar_chain, params, paper_tables):
     """Upright standing (all anatomical angles 0): links 1-3 up, link 4 forward, links 5-7 down."""
-    from exobalance.model import anatomical_to_dh
+    from exobalance.mina.model import anatomical_to_dh
     zero = {f"{s}_{j}": 0.0 for s in ("right", "left") for j in ("ankle", "knee", "hip")}
     q = anatomical_to_dh(zero, paper_tables["dh_joint_map"])
     np.testing.assert_allclose(np.rad2deg(q), [0, 0, -90, -90, 0, 0], atol=1e-12)
@@ -97,7 +96,7 @@ def test_upright_pose_by_hand(planar_chain, params, paper_tables):
     com = sum(m[i] * (ends[i] + r[i, 0] * x_axes[i] + r[i, 1] * y_axes[i]) for i in range(7)) / m.sum()
     _close(planar_chain.com(q), com, "upright COM")
     assert np.asarray(planar_chain.frames(q)[0])[1, 2] == pytest.approx(0.087 + 0.422 + 0.424)
-    assert com == pytest.approx([-0.016, 0.999], abs=1e-3)  # REFERENCE.md: about (-0.016, 0.999) m
+    assert com == pytest.approx([-0.016, 0.999], abs=1e-3)  # docs/model.md: (-0.0165, 0.9991) m
 
 
 def test_static_vertical_reaction_is_the_weight(planar_chain, params, states):

@@ -3,36 +3,39 @@ import copy
 
 import pytest
 import yaml
-from snakemake.utils import validate
-
 from conftest import CONFIG, REPO
+from snakemake.utils import validate
 
 SCHEMA = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
 
 
-def _properties(schema, prefix=""):
+def _properties(schema, prefix="", parent_default=None):
+    """(dotted key, schema, default) of every key; a key without a default of its own takes its
+    object's (a mesh's four keys are all required, its default is the object's)."""
     for key, sub in schema.get("properties", {}).items():
-        yield f"{prefix}{key}", sub
-        yield from _properties(sub, f"{prefix}{key}.")
+        default = sub.get("default", (parent_default or {}).get(key))
+        yield f"{prefix}{key}", sub, default
+        yield from _properties(sub, f"{prefix}{key}.", default if isinstance(default, dict) else None)
 
 
 def test_every_key_has_description_unit_and_default():
     keys = list(_properties(SCHEMA))
     assert len(keys) > 20
-    for key, sub in keys:
-        for field in ("description", "unit", "default"):
+    for key, sub, default in keys:
+        for field in ("description", "unit"):
             assert field in sub, f"schema key {key} has no {field}"
+        assert default is not None, f"schema key {key} has no default"
 
 
 def test_schema_defaults_are_the_paper_config():
     """The paper config spells out every default, so reading config.yaml tells the whole run."""
-    for key, sub in _properties(SCHEMA):
+    for key, sub, default in _properties(SCHEMA):
         if sub.get("type") == "object":
             continue
         value = CONFIG
         for part in key.split("."):
             value = value[part]
-        assert value == sub["default"], key
+        assert value == default, key
 
 
 def test_shipped_configs_validate():
@@ -62,3 +65,25 @@ def test_unknown_key_is_rejected():
     config["physics"]["gravity"] = 9.81
     with pytest.raises(Exception, match="gravity"):
         validate(config, str(REPO / "workflow" / "schemas" / "config.schema.yaml"))
+
+
+def test_a_moved_mesh_key_names_its_new_place(tmp_path):
+    """An earlier config's flat sweep mesh keys (bsb.intervals ...) stop the run with the new key's name."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    old = tmp_path / "old.yaml"
+    old.write_text("bsb:\n  intervals: 20\n")
+    snakemake = str(Path(sys.executable).parent / "snakemake")
+    done = subprocess.run([snakemake, "-n", "--cores", "1", "--configfile", str(old)], cwd=REPO,
+                          capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "config key bsb.intervals was moved" in done.stderr + done.stdout
+    assert "set bsb.sweep_mesh.intervals" in done.stderr + done.stdout
+
+
+def test_config_readme_is_the_schema():
+    """config/README.md is generated from the schema; regenerate it after editing the schema."""
+    from exobalance.core import config_docs
+    assert (REPO / "config" / "README.md").read_text() == config_docs.markdown(SCHEMA), (
+        "config/README.md is out of date: python -m exobalance.core.config_docs > config/README.md")

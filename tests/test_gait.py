@@ -4,13 +4,12 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 import pytest
-from scipy.interpolate import CubicSpline
-
-from exobalance import gait, tables
-from exobalance import pinocchio_model as pm
-from exobalance import workspace as ws
-
 from conftest import CONFIG, REPO
+from exobalance.core import tables
+from exobalance.mina import gait
+from exobalance.mina import pinocchio_model as pm
+from exobalance.mina import workspace as ws
+from scipy.interpolate import CubicSpline
 
 PAPER_SPEED_MPS = 0.29
 PAPER_MEAN_COM_HEIGHT_M = 1.00

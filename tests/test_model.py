@@ -1,8 +1,7 @@
 """The equivalent model and DH bounds against the values the paper prints (Table 2, Table 3)."""
 import numpy as np
 import pytest
-
-from exobalance import model
+from exobalance.mina import model
 
 PAPER_TOTAL_MASS_KG = 114.7
 PAPER_WEIGHT_N = 1124.9

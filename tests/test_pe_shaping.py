@@ -3,11 +3,9 @@ models against hand-derived lever arms, and the commands' scaling with body-weig
 import numpy as np
 import pandas as pd
 import pytest
-
-from exobalance import pe_shaping
-from exobalance.tables import load_table
-
 from conftest import REPO
+from exobalance.core.tables import load_table
+from exobalance.shaping import pe_shaping
 
 G = 9.81
 

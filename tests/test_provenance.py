@@ -1,7 +1,7 @@
 """Which package modules a stage's code hash covers, and that an edit is seen in the same process."""
 import os
 
-from exobalance import provenance
+from exobalance.core import provenance
 
 
 def test_an_edited_import_changes_the_modules_and_the_hash(tmp_path):

@@ -7,12 +7,12 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 import pytest
-
-from exobalance import biped, gaits, shaping, shaping_tables, walking
-from exobalance.shaping import B, Shaping
-from exobalance.tables import load_table
-
 from conftest import REPO
+from exobalance.core.tables import load_table
+from exobalance.shaping import biped, gaits, walking
+from exobalance.shaping import control as shaping
+from exobalance.shaping import tables as shaping_tables
+from exobalance.shaping.control import B, Shaping
 from test_biped import SEED_Q, SEED_QD
 
 TABLES = REPO / "config" / "tables" / "energy_shaping"

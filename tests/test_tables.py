@@ -2,11 +2,9 @@
 import re
 
 import pytest
-
-from exobalance import tables
-from exobalance.tables import TableError
-
 from conftest import CONFIG, table_path
+from exobalance.core import tables
+from exobalance.core.tables import TableError
 
 
 @pytest.mark.parametrize("name", sorted(CONFIG["tables"]))

@@ -15,10 +15,8 @@ import pandas as pd
 import pinocchio as pin
 import pytest
 import yaml
-
-from exobalance import bsb_summary, provenance
-
 from conftest import REPO
+from exobalance.core import provenance, same_results
 
 SMOKE = yaml.safe_load((REPO / "config/smoke.yaml").read_text())
 
@@ -35,17 +33,18 @@ STAGE_OUTPUTS = {
     "gait": ["results/gait/joint_trajectories.parquet", "results/gait/com_trajectory.parquet",
              "results/gait/checks.parquet"],
     "bsb": [f"results/bsb/{mode}_{direction}{kind}.parquet" for mode in ("single", "double")
-            for direction in ("forward", "backward") for kind in ("", "_trajectories")],
-    "bsb_refine_points": [f"results/bsb/{mode}_{direction}_refine_points_{part}.parquet" for mode in ("single", "double")
-                          for direction in ("forward", "backward") for part in range(2)],  # smoke: 2 parts
+            for direction in ("forward", "backward") for kind in ("", "_trajectories", "_starts")],
+    "bsb_refine_points": [f"results/bsb/{mode}_{direction}_refine_points_{part}{kind}.parquet" for mode in ("single", "double")
+                          for direction in ("forward", "backward") for part in range(2)  # smoke: 2 parts
+                          for kind in ("", "_starts")],
     "bsb_refine": [f"results/bsb/{mode}_{direction}_refined{kind}.parquet" for mode in ("single", "double")
-                   for direction in ("forward", "backward") for kind in ("", "_trajectories")],
+                   for direction in ("forward", "backward") for kind in ("", "_trajectories", "_starts")],
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
                     "results/bsb/paper_vs_ours.parquet", "results/bsb/starts.parquet",
                     "results/bsb/start_summary.parquet"],
-    "bsb_convergence_point": ["results/bsb/convergence_0.parquet"],  # smoke: one study point
-    "bsb_convergence": ["results/bsb/convergence.parquet"],
+    "bsb_convergence_point": ["results/bsb/convergence_0.parquet", "results/bsb/convergence_0_starts.parquet"],
+    "bsb_convergence": ["results/bsb/convergence.parquet", "results/bsb/convergence_starts.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
     "shaping_gaits": ["results/shaping/gaits.parquet", "results/shaping/orbits.parquet"],
     "shaping_tables": ["results/shaping/table3.parquet", "results/shaping/table4.parquet",
@@ -154,7 +153,7 @@ def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smok
         sign = 1.0 if point["direction"] == "forward" else -1.0
         at = study[(study["mode"] == point["mode"]) & np.isclose(study["com_x_m"], point["com_x_m"])
                    & (study["direction"] == point["direction"])]
-        sweep_mesh = (at["intervals"] == SMOKE["bsb"]["intervals"]) & (at["points_per_interval"] == SMOKE["bsb"]["points_per_interval"])
+        sweep_mesh = (at["intervals"] == SMOKE["bsb"]["sweep_mesh"]["intervals"]) & (at["points_per_interval"] == SMOKE["bsb"]["sweep_mesh"]["points_per_interval"])
         for level, mesh_rows in (("sweep_", at[sweep_mesh]),
                                  ("", at[at["reported_mesh"]])):
             assert row[f"{level}status"].item() == "balanced" and len(mesh_rows) == 1
@@ -166,9 +165,8 @@ def test_every_balanced_single_contact_solution_keeps_the_swing_foot_above_the_g
     B-spline on its mesh's knots (exact: the samples lie in that space) and evaluated on the check's
     fine grid: the swing foot's heel, metatarsal point and front edge (Pinocchio frames of the
     straight plate) stay above the ground to the check's length tolerance."""
+    from exobalance.mina import pinocchio_model as pm
     from scipy.interpolate import make_lsq_spline
-
-    from exobalance import pinocchio_model as pm
     results = pd.read_parquet(smoke_run / "results/bsb/single.parquet")
     trajectories = pd.read_parquet(smoke_run / "results/bsb/single_trajectories.parquet")
     frames = [pin_model.getFrameId(name) for name in ("left_heel", "left_toe")]
@@ -192,7 +190,7 @@ def test_every_balanced_single_contact_solution_keeps_the_swing_foot_above_the_g
 
 
 def test_the_starts_table_holds_every_start_and_each_points_value(smoke_run):
-    """starts.parquet, read back from the tables' start records: as many starts and iterations per
+    """starts.parquet, joined from the solving stages' starts tables: as many starts and iterations per
     point as the tables count, and the start marked best has the point's value and passes."""
     starts = pd.read_parquet(smoke_run / "results/bsb/starts.parquet")
     key = ["mode", "direction", "com_x_m", "com_y_m"]
@@ -213,8 +211,12 @@ def test_the_starts_table_holds_every_start_and_each_points_value(smoke_run):
 
 
 def test_readme_shows_the_generated_comparison(smoke_run):
+    """The README's key results and docs/results.md's first table are the generated ones (the smoke
+    run's, which equal the paper run's: these stages do not depend on what smoke.yaml changes)."""
+    key = (smoke_run / "results/compare/key_results.md").read_text()
+    assert key in (REPO / "README.md").read_text(), "README's key results table is out of date"
     table = (smoke_run / "results/compare/paper_vs_ours.md").read_text()
-    assert table in (REPO / "README.md").read_text(), "README's paper-versus-ours table is out of date"
+    assert table in (REPO / "docs/results.md").read_text(), "docs/results.md's paper-versus-ours table is out of date"
 
 
 def test_outputs_carry_provenance(smoke_run):
@@ -350,17 +352,9 @@ def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     assert meta["params"]["source"] == "measured"
 
 
-TIMING_COLUMNS = ["solve_s", "sweep_solve_s", "build_s"]  # wall times: the only values that differ between two runs
-
-
 def without_wall_times(table: pd.DataFrame) -> pd.DataFrame:
-    """The table without its wall times: the TIMING_COLUMNS and each start record's seconds."""
-    table = table.drop(columns=[c for c in TIMING_COLUMNS if c in table])
-    if "return_statuses" in table:
-        table["return_statuses"] = [";".join(f"{m['start']}:{m['status']}:{m['iterations']}:{m['v']}:{m['violation']}"
-                                             for m in bsb_summary.START_RECORD.finditer(statuses))
-                                    for statuses in table["return_statuses"]]
-    return table
+    """The table without its wall times: the only values that differ between two runs."""
+    return table.drop(columns=[c for c in same_results.WALL_TIME_COLUMNS if c in table])
 
 
 def test_a_killed_run_resumes_to_the_same_results(smoke_run, tmp_path):

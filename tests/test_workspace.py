@@ -4,11 +4,9 @@ import numpy as np
 import pandas as pd
 import pinocchio as pin
 import pytest
-
-from exobalance import pinocchio_model as pm
-from exobalance import workspace as ws
-
 from conftest import toe_off_pose
+from exobalance.mina import pinocchio_model as pm
+from exobalance.mina import workspace as ws
 
 DRAWS = 60000
 

@@ -44,6 +44,8 @@ rule bsb:
                        subcategory="{mode} {direction}"),
         trajectories=report("results/bsb/{mode}_{direction}_trajectories.parquet", caption="../report/bsb.rst",
                             category="BSB", subcategory="{mode} {direction}"),
+        starts=report("results/bsb/{mode}_{direction}_starts.parquet", caption="../report/bsb.rst", category="BSB",
+                      subcategory="{mode} {direction}"),
         manifest="results/bsb/MANIFEST.{mode}_{direction}.sha256",
     wildcard_constraints:
         mode="single|double",
@@ -69,6 +71,8 @@ rule bsb_refine_points:
     output:
         results=report("results/bsb/{mode}_{direction}_refine_points_{part}.parquet", caption="../report/bsb.rst",
                        category="BSB", subcategory="{mode} {direction}"),
+        starts=report("results/bsb/{mode}_{direction}_refine_points_{part}_starts.parquet",
+                      caption="../report/bsb.rst", category="BSB", subcategory="{mode} {direction}"),
         manifest="results/bsb/MANIFEST.{mode}_{direction}_refine_points_{part}.sha256",
     wildcard_constraints:
         mode="single|double",
@@ -92,11 +96,15 @@ rule bsb_refine:
         grid="results/workspace/{mode}_grid.parquet",
         results=rules.bsb.output.results,
         first_step=expand("results/bsb/{{mode}}_{{direction}}_refine_points_{part}.parquet", part=REFINE_PARTS),
+        first_step_starts=expand("results/bsb/{{mode}}_{{direction}}_refine_points_{part}_starts.parquet",
+                                 part=REFINE_PARTS),
     output:
         results=report("results/bsb/{mode}_{direction}_refined.parquet", caption="../report/bsb.rst",
                        category="BSB", subcategory="{mode} {direction}"),
         trajectories=report("results/bsb/{mode}_{direction}_refined_trajectories.parquet",
                             caption="../report/bsb.rst", category="BSB", subcategory="{mode} {direction}"),
+        starts=report("results/bsb/{mode}_{direction}_refined_starts.parquet", caption="../report/bsb.rst",
+                      category="BSB", subcategory="{mode} {direction}"),
         manifest="results/bsb/MANIFEST.{mode}_{direction}_refined.sha256",
     wildcard_constraints:
         mode="single|double",
@@ -139,7 +147,8 @@ rule bsb_summary:
         ref_mina_numbers=table("ref_mina_numbers"),
         single="results/bsb/single.parquet",
         double="results/bsb/double.parquet",
-        sweeps=expand(rules.bsb.output.results, mode=["single", "double"], direction=DIRECTIONS),
+        sweep_starts=expand(rules.bsb.output.starts, mode=["single", "double"], direction=DIRECTIONS),
+        refined_starts=expand(rules.bsb_refine.output.starts, mode=["single", "double"], direction=DIRECTIONS),
         single_xrange="results/workspace/single_xrange.parquet",
         double_xrange="results/workspace/double_xrange.parquet",
         com=rules.gait.output.com,
@@ -180,6 +189,8 @@ rule bsb_convergence_point:
     output:
         table=report("results/bsb/convergence_{point}.parquet", caption="../report/bsb_convergence.rst",
                      category="BSB"),
+        starts=report("results/bsb/convergence_{point}_starts.parquet", caption="../report/bsb_convergence.rst",
+                      category="BSB"),
         manifest="results/bsb/MANIFEST.convergence_{point}.sha256",
     wildcard_constraints:
         point=r"\d+",
@@ -198,8 +209,12 @@ rule bsb_convergence:
     input:
         points=expand("results/bsb/convergence_{point}.parquet",
                       point=range(len(config["bsb"]["convergence"]["points"]))),
+        starts=expand("results/bsb/convergence_{point}_starts.parquet",
+                      point=range(len(config["bsb"]["convergence"]["points"]))),
     output:
         table=report("results/bsb/convergence.parquet", caption="../report/bsb_convergence.rst", category="BSB"),
+        starts=report("results/bsb/convergence_starts.parquet", caption="../report/bsb_convergence.rst",
+                      category="BSB"),
         figure_pdf=report("results/figures/bsb_convergence.pdf", caption="../report/bsb_convergence.rst",
                           category="Figures"),
         figure_png=report("results/figures/bsb_convergence.png", caption="../report/bsb_convergence.rst",

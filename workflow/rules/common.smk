@@ -4,8 +4,17 @@ import mimetypes
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from exobalance import provenance
-from exobalance.tables import TableError, load_all
+from exobalance.core import provenance
+from exobalance.core.tables import TableError, load_all
+
+MOVED_KEYS = {  # keys of earlier configs: where their settings live now
+    f"bsb.{key}": f"bsb.sweep_mesh.{key}" for key in ("horizon_s", "intervals", "points_per_interval", "grading")
+}
+for old_key, new_key in MOVED_KEYS.items():
+    section, key = old_key.split(".")
+    if key in config.get(section, {}):
+        raise WorkflowError(f"config key {old_key} was moved: the sweep's mesh is one entry, {new_key.rsplit('.', 1)[0]}: "
+                            f"{{horizon_s, intervals, points_per_interval, grading}} (set {new_key})")
 
 validate(config, "../schemas/config.schema.yaml")
 

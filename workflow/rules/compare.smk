@@ -1,4 +1,4 @@
-# Stage compare: every paper number the pipeline reproduces beside ours (the README's table).
+# Stage compare: every paper number the pipeline reproduces beside ours (key_results.md: the README's table).
 
 
 rule compare:
@@ -23,6 +23,8 @@ rule compare:
                      category="Paper comparison"),
         markdown=report("results/compare/paper_vs_ours.md", caption="../report/compare.rst",
                         category="Paper comparison"),
+        key_markdown=report("results/compare/key_results.md", caption="../report/compare.rst",
+                            category="Paper comparison"),
         manifest="results/compare/MANIFEST.sha256",
     params:
         code=code_hash("compare"),

@@ -345,36 +345,41 @@ properties:
         description: Coulomb friction coefficient at both feet (constraint III; not given in paper 000).
         unit: '-'
         default: 0.8
-      horizon_s:
-        type: number
-        exclusiveMinimum: 0
-        maximum: 20
-        description: Horizon t_f of the continuation sweep's trajectories (stage bsb); static equilibrium is imposed
-          at t_f.
-        unit: s
-        default: 2.0
-      intervals:
-        type: integer
-        minimum: 1
-        maximum: 400
-        description: Knot intervals of the continuation sweep's cubic B-spline joint trajectories (coarse, so
-          that its solves are cheap; bsb.refine holds the converged meshes).
+      sweep_mesh:
+        type: object
+        description: 'The mesh of the continuation sweeps (stage bsb): coarse, so that their solves are cheap;
+          bsb.refine holds the converged meshes. A mesh: cubic B-spline joint trajectories on [0, t_f] with
+          knot i at t_f (i / intervals)^grading, constraints I-III imposed at points_per_interval equally
+          spaced collocation points per knot interval.'
         unit: '-'
-        default: 14
-      points_per_interval:
-        type: integer
-        minimum: 1
-        maximum: 100
-        description: Collocation points per knot interval at which constraints I-III are imposed.
-        unit: '-'
-        default: 8
-      grading:
-        type: number
-        minimum: 1
-        maximum: 4
-        description: Knot i sits at t_f (i / intervals)^grading; > 1 refines the mesh near t = 0.
-        unit: '-'
-        default: 2.5
+        default: {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
+        additionalProperties: false
+        required: [horizon_s, intervals, points_per_interval, grading]
+        properties: &mesh
+          horizon_s:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 20
+            description: Horizon t_f of the trajectories; static equilibrium is imposed at t_f.
+            unit: s
+          intervals:
+            type: integer
+            minimum: 1
+            maximum: 400
+            description: Knot intervals of the cubic B-spline joint trajectories.
+            unit: '-'
+          points_per_interval:
+            type: integer
+            minimum: 1
+            maximum: 100
+            description: Collocation points per knot interval at which constraints I-III are imposed.
+            unit: '-'
+          grading:
+            type: number
+            minimum: 1
+            maximum: 4
+            description: Knot i sits at t_f (i / intervals)^grading; > 1 refines the mesh near t = 0.
+            unit: '-'
       constraint_margin:
         type: number
         minimum: 0
@@ -481,35 +486,7 @@ properties:
             default: {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5}
             additionalProperties: false
             required: [horizon_s, intervals, points_per_interval, grading]
-            properties:
-              horizon_s:
-                type: number
-                exclusiveMinimum: 0
-                maximum: 20
-                description: Horizon t_f of the refined trajectories.
-                unit: s
-                default: 2.0
-              intervals:
-                type: integer
-                minimum: 1
-                maximum: 400
-                description: Knot intervals of the refined cubic B-splines.
-                unit: '-'
-                default: 80
-              points_per_interval:
-                type: integer
-                minimum: 1
-                maximum: 100
-                description: Collocation points per knot interval.
-                unit: '-'
-                default: 4
-              grading:
-                type: number
-                minimum: 1
-                maximum: 4
-                description: Knot i at t_f (i / intervals)^grading.
-                unit: '-'
-                default: 2.5
+            properties: *mesh
           double:
             type: object
             description: The converged mesh of double contact (chosen by the convergence study).
@@ -517,35 +494,7 @@ properties:
             default: {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
             additionalProperties: false
             required: [horizon_s, intervals, points_per_interval, grading]
-            properties:
-              horizon_s:
-                type: number
-                exclusiveMinimum: 0
-                maximum: 20
-                description: Horizon t_f of the refined trajectories.
-                unit: s
-                default: 2.0
-              intervals:
-                type: integer
-                minimum: 1
-                maximum: 400
-                description: Knot intervals of the refined cubic B-splines.
-                unit: '-'
-                default: 40
-              points_per_interval:
-                type: integer
-                minimum: 1
-                maximum: 100
-                description: Collocation points per knot interval.
-                unit: '-'
-                default: 4
-              grading:
-                type: number
-                minimum: 1
-                maximum: 4
-                description: Knot i at t_f (i / intervals)^grading.
-                unit: '-'
-                default: 2.5
+            properties: *mesh
           mu_init:
             type: number
             exclusiveMinimum: 0
@@ -628,24 +577,14 @@ properties:
               additionalProperties: false
               required: [horizon_s, intervals, points_per_interval, grading]
               properties:
+                <<: *mesh
                 modes:
                   type: array
                   description: The contact modes whose study points this mesh is solved at (default both).
+                  unit: '-'
                   minItems: 1
                   items:
                     enum: [single, double]
-                horizon_s:
-                  type: number
-                  exclusiveMinimum: 0
-                intervals:
-                  type: integer
-                  minimum: 1
-                points_per_interval:
-                  type: integer
-                  minimum: 1
-                grading:
-                  type: number
-                  minimum: 1
             default:
             - {horizon_s: 2.0, intervals: 10, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
@@ -692,7 +631,7 @@ properties:
       seed_state:
         type: object
         description: A post-heel-strike state (heel chart) near the passive orbit, from which the passive gait is
-          found (../shared/REFERENCE.md); q = (x, y, phi, theta_a, theta_k, theta_h, theta_sk, theta_sa).
+          found (the published model's state, docs/energy_shaping.md); q = (x, y, phi, theta_a, theta_k, theta_h, theta_sk, theta_sa).
         unit: m, rad; m/s, rad/s
         additionalProperties: false
         required: [q, qd]

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from .chain import PlanarChain, left_leg_ik
+from exobalance.mina.chain import PlanarChain, left_leg_ik
 
 MODES = ("single", "double")
 FEASIBILITY_TOL = 1e-7  # m or rad: what counts as meeting a constraint (IPOPT relaxes bounds slightly)

@@ -75,6 +75,19 @@ def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     return rows
 
 
+KEY_QUANTITIES = [  # the README's table: a few rows of each stage whose numbers the paper prints
+    "total mass", "weight (= final vertical ground reaction at rest)", "gear ratio at mid-stroke (-1.25 rad)",
+    "single contact workspace X min at Y = 1 m", "single contact workspace X max at Y = 1 m",
+    "double contact workspace X min at Y = 1 m", "double contact workspace X max at Y = 1 m", "walking speed",
+    "mean COM height over the step", "Generation One theoretical peak output torque (upper efficiency)",
+    "Table 1 exoskeleton total mass"]
+
+
+def key_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The KEY_QUANTITIES rows, in that order."""
+    return df.set_index("quantity").loc[KEY_QUANTITIES].reset_index()
+
+
 def to_markdown(df: pd.DataFrame) -> str:
     lines = ["| quantity | unit | paper | ours | difference | agrees | note |", "|---|---|---|---|---|---|---|"]
     for r in df.itertuples():

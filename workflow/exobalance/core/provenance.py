@@ -19,7 +19,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import __version__
+from exobalance import __version__
 
 PACKAGE = "exobalance"
 METADATA_KEY = b"exobalance"
@@ -49,7 +49,7 @@ def _imported_modules(path: Path, package_dir: Path) -> frozenset[Path]:
 def _parsed_imports(path: Path, package_dir: Path, mtime_ns: int, size: int) -> frozenset[Path]:
     """_imported_modules, parsed once per file version: a dry run hashes every stage's code (14 rules)."""
     tree = ast.parse(path.read_text(), filename=str(path))
-    inside = path.parent == package_dir
+    package = _package_of(path, package_dir)
     found = set()
     for node in ast.walk(tree):
         names = []
@@ -57,8 +57,11 @@ def _parsed_imports(path: Path, package_dir: Path, mtime_ns: int, size: int) -> 
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
-            if node.level and inside:
-                base = f"{PACKAGE}.{base}" if base else PACKAGE
+            if node.level:  # relative: only meaningful inside the package
+                if package is None:
+                    continue
+                parent = package[:len(package) - node.level + 1]
+                base = ".".join(parent + ([base] if base else []))
             names = [base] + [f"{base}.{a.name}" for a in node.names]
         for name in names:
             parts = name.split(".")
@@ -69,6 +72,15 @@ def _parsed_imports(path: Path, package_dir: Path, mtime_ns: int, size: int) -> 
                 if candidate.is_file():
                     found.add(candidate)
     return frozenset(found)
+
+
+def _package_of(path: Path, package_dir: Path) -> list[str] | None:
+    """The dotted package (as parts) that the module at `path` belongs to; None outside the package."""
+    try:
+        relative = path.resolve().relative_to(package_dir.resolve())
+    except ValueError:
+        return None
+    return [PACKAGE, *relative.parent.parts]
 
 
 def package_sources(script, package_dir) -> list[Path]:

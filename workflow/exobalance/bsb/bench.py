@@ -13,7 +13,7 @@ method:   the pipeline's two levels: continuation sweeps both ways on the coarse
           point re-solved on the converged mesh from its sweep solution and from its static
           configuration, the outward continuation and the points below their neighbours' chord
           from the neighbours (stage bsb_refine), on two worker processes: each (mode, direction)'s
-          sweep, then a task per point for the refinement's first step (bsb_refine.refine_points:
+          sweep, then a task per point for the refinement's first step (bsb.refine_points:
           independent per point), then its continue_row, whichever is possible and most urgent first
           (the same solves as the pipeline's jobs, in finer tasks, so that no process idles while the
           longest row's refinement runs alone).
@@ -43,7 +43,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from . import bsb, bsb_refine, provenance, tables
+from exobalance import bsb
+from exobalance.core import provenance, tables
 
 RUNS = {"method": 2, "baseline": 1}  # run name: worker processes
 SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
@@ -75,7 +76,7 @@ class _MethodNLPs:
     reach: np.ndarray
     sweep_mesh: bsb.Mesh
     sweep: bsb.BSBProblem
-    refine: bsb_refine.RefineNLPs
+    refine: bsb.RefineNLPs
 
 
 _BUILT: dict = {}  # the method's NLPs per (mode, stride, root), built once in each worker process
@@ -88,9 +89,9 @@ def _method_nlps(config: dict, mode: str, stride: int, root: Path) -> tuple[_Met
         return _BUILT[key], 0.0
     setup, points, reach = _grid_setup(config, mode, stride, root)
     start = time.perf_counter()
-    sweep_mesh = bsb.mesh_from_config(config["bsb"])
+    sweep_mesh = bsb.Mesh.from_config(config["bsb"]["sweep_mesh"])
     built = _MethodNLPs(setup, points, reach, sweep_mesh, setup.problem(mode, sweep_mesh),
-                        bsb_refine.refine_problems(setup, config["bsb"], mode))
+                        bsb.refine_problems(setup, config["bsb"], mode))
     _BUILT[key] = built
     return built, time.perf_counter() - start
 
@@ -98,23 +99,23 @@ def _method_nlps(config: dict, mode: str, stride: int, root: Path) -> tuple[_Met
 def _method_sweep(config, mode, direction, stride, root):
     """Stage bsb's continuation sweeps of one (mode, direction): (rows, trajectories, build seconds)."""
     nlps, build_s = _method_nlps(config, mode, stride, root)
-    results, rows = nlps.setup.sweep(nlps.sweep, nlps.points, nlps.reach, direction)
+    results, rows = bsb.sweep(nlps.setup, nlps.sweep, nlps.points, nlps.reach, direction)
     return rows, bsb.trajectory_rows(nlps.sweep, nlps.points, direction, results), build_s
 
 
 def _method_point(config, mode, direction, stride, root, i, trajectories):
-    """bsb_refine.refine_points at point i alone: (its result or None, build seconds)."""
+    """bsb.refine_points at point i alone: (its result or None, build seconds)."""
     nlps, build_s = _method_nlps(config, mode, stride, root)
-    results = bsb_refine.refine_points(nlps.setup, nlps.refine, nlps.sweep_mesh, nlps.points, nlps.reach, direction,
+    results = bsb.refine_points(nlps.setup, nlps.refine, nlps.sweep_mesh, nlps.points, nlps.reach, direction,
                                        trajectories, [i])
     return results[i], build_s
 
 
 def _method_finish(config, mode, direction, stride, root, results, sweep_rows):
-    """bsb_refine.continue_row after all points' first step, and the rows: (rows, build seconds)."""
+    """bsb.continue_row after all points' first step, and the rows: (rows, build seconds)."""
     nlps, build_s = _method_nlps(config, mode, stride, root)
-    results = bsb_refine.continue_row(nlps.setup, nlps.refine, nlps.points, direction, results)
-    return bsb_refine.refined_rows(nlps.refine.near, nlps.points, direction, results,
+    results = bsb.continue_row(nlps.setup, nlps.refine, nlps.points, direction, results)
+    return bsb.refined_rows(nlps.refine.near, nlps.points, direction, results,
                                    nlps.setup.check_points_per_interval, sweep_rows), build_s
 
 
@@ -194,7 +195,7 @@ def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBPr
     options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7, "ipopt.mumps_permuting_scaling": 7,
                "ipopt.max_iter": int(bsb_config["refine"]["max_iterations"])}
     problem = dataclasses.replace(setup, retry_margins=None).problem(
-        mode, bsb_refine.refined_mesh(bsb_config, mode), "plain", **options)
+        mode, bsb.Mesh.from_config(bsb_config["refine"][mode]), "plain", **options)
     # but the refinement's hard limit: a solve stuck inside one MUMPS factorization (single
     # X = -0.32 m forward: over 100 min) would otherwise never end
     problem.hard_time_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
@@ -263,7 +264,7 @@ def compare(baseline: pd.DataFrame, method: pd.DataFrame) -> pd.DataFrame:
     v_baseline), and `method_worse` where the baseline is balanced and the method is not or has
     a smaller d * v."""
     key = ["mode", "direction", "com_x_m", "com_y_m"]
-    columns = key + ["status", "v_extreme_mps", "best_start", "iterations", "solve_s", "return_statuses"]
+    columns = key + ["status", "v_extreme_mps", "best_start", "iterations", "solve_s"]
     both = baseline[columns].merge(method[columns], on=key, suffixes=("_baseline", "_method"))
     sign = np.where(both["direction"] == "forward", 1.0, -1.0)
     both["gain_mps"] = sign * (both["v_extreme_mps_method"] - both["v_extreme_mps_baseline"])
@@ -315,7 +316,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     root, out = Path.cwd(), Path(args.out) / f"stride{args.stride}"
     config = yaml.safe_load(Path(args.config).read_text())
-    meshes = "; ".join(f"{mode} {bsb_refine.refined_mesh(config['bsb'], mode).label()}" for mode in ("single", "double"))
+    meshes = "; ".join(f"{mode} {bsb.Mesh.from_config(config['bsb']['refine'][mode]).label()}" for mode in ("single", "double"))
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
         workers = args.baseline_workers if name == "baseline" else RUNS[name]

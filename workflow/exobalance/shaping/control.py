@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .biped import N_Q
+from exobalance.shaping.biped import N_Q
 
 N_ACTUATED = 5
 B = np.vstack([np.zeros((N_Q - N_ACTUATED, N_ACTUATED)), np.eye(N_ACTUATED)])

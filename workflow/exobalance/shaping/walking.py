@@ -1,7 +1,7 @@
 """One step of the biped walking down the slope, the step-to-step Poincare map and its fixed point.
 
 A step starts just after heel strike (heel chart, stance heel at the origin) and runs through
-the phases of paper 002 Figure 11 (see ../shared/REFERENCE.md):
+the phases of paper 002 Figure 11 (docs/energy_shaping.md):
 heel contact (c = 2) -> foot slap when phi reaches gamma (inelastic impact under the flat-foot
 constraint) -> flat foot (c = 3) -> toe contact (c = 2, toe chart) when the centre of pressure
 reaches the toe -> swing heel strike (inelastic impact with the new heel constraint only) ->
@@ -17,9 +17,9 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import codegen
-from .biped import N_Q, Biped, Impedance
-from .shaping import B, Shaping, diagnostics, exoskeleton_torque
+from exobalance.core import codegen
+from exobalance.shaping.biped import N_Q, Biped, Impedance
+from exobalance.shaping.control import B, Shaping, diagnostics, exoskeleton_torque
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from .model import ChainParameters, anatomical_to_dh
+from exobalance.mina.model import ChainParameters, anatomical_to_dh
 
 N_Q = 6
 

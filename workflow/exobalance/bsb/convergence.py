@@ -17,17 +17,25 @@ import time
 import numpy as np
 import pandas as pd
 
-from .bsb import DIRECTIONS, BSBProblem, Mesh, Setup, attempt_record, better_result, check, solve_point
-from .bsb_refine import project, stored_solution
+from exobalance.bsb.check import check
+from exobalance.bsb.mesh import Mesh
+from exobalance.bsb.problem import DIRECTIONS, BSBProblem
+from exobalance.bsb.results import project, stored_solution
+from exobalance.bsb.setup import Setup
+from exobalance.bsb import starts as start_records
+from exobalance.bsb.solve import better_result, solve_point
+from exobalance.bsb.starts import Start, record
 
 
 def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[dict],
-          meshes: dict[str, list[Mesh]], reported: dict[str, Mesh], threshold: float, options: dict) -> pd.DataFrame:
+          meshes: dict[str, list[Mesh]], reported: dict[str, Mesh], threshold: float,
+          options: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
     """One row per (study point, mesh), each mode's meshes (`meshes[mode]`) in the given order:
     v_extreme, its relative change to the previous mesh and to the mode's reported mesh
-    (`within_threshold_of_reported`: below `threshold`). solutions: start name -> mode -> (mesh,
-    trajectories table) of the pipeline's solutions ('sweep', 'refined'); options: IPOPT's."""
-    rows = []
+    (`within_threshold_of_reported`: below `threshold`); and the starts table of all its solves.
+    solutions: start name -> mode -> (mesh, trajectories table) of the pipeline's solutions
+    ('sweep', 'refined'); options: IPOPT's."""
+    rows, start_tables = [], []
     for mode in sorted({p["mode"] for p in points}):
         if reported[mode] not in meshes[mode]:
             raise ValueError(f"bsb.convergence.meshes must contain the reported mesh ({reported[mode].label()}, "
@@ -39,8 +47,11 @@ def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[di
             problem = setup.problem(mode, mesh, **options)
             build_s = time.perf_counter() - start
             for k, spec in enumerate(mode_points):
-                rows.append(_solve(setup, problem, grids[mode], spec, previous, k, build_s,
-                                   {name: stored[mode] for name, stored in solutions.items()}))
+                row, result = _solve(setup, problem, grids[mode], spec, previous, k, build_s,
+                                     {name: stored[mode] for name, stored in solutions.items()})
+                rows.append(row)
+                start_tables.append(start_records.table("convergence", mode, spec["direction"],
+                                                        [(row["com_x_m"], row["com_y_m"])], [result], mesh))
     table = pd.DataFrame(rows)
     key = ["mode", "direction", "com_x_m"]
     table["reported_mesh"] = [mesh == reported[mode].label() for mode, mesh in zip(table["mode"], table["mesh"])]
@@ -48,25 +59,26 @@ def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[di
     reference = at_reported.reindex(pd.MultiIndex.from_frame(table[key])).to_numpy()
     table["relative_change_to_reported"] = (table["v_extreme_mps"] - reference) / np.abs(reference)
     table["within_threshold_of_reported"] = table["relative_change_to_reported"].abs() < threshold
-    return table
+    return table, pd.concat(start_tables, ignore_index=True)
 
 
-def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> dict:
-    """One study point on one mesh, from the static start, the previous mesh's and the pipeline's solutions."""
+def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> tuple[dict, dict]:
+    """One study point on one mesh, from the static start, the previous mesh's and the pipeline's
+    solutions: its row of the study's table, and its solve_point result."""
     com, reach = grid
     i = int(np.argmin(np.abs(com[:, 0] - spec["com_x_m"])))
     direction = DIRECTIONS[spec["direction"]]
     starts, stored = [], []
     if k in previous and previous[k][1] is not None:
-        starts.append(("previous_mesh", project(problem, previous[k][0], previous[k][1]), None))
+        starts.append((Start.PREVIOUS_MESH, project(problem, previous[k][0], previous[k][1]), None))
     for name, (mesh, trajectories) in solutions.items():
         x0 = stored_solution(problem, mesh, trajectories, spec["direction"], com[i])
         if x0 is not None:
-            starts.append((name, x0, None))
+            starts.append((Start(name), x0, None))
             if mesh == problem.mesh:
-                stored.append((f"{name}_as_stored", x0))
+                stored.append((Start(f"{name}_as_stored"), x0))
     if not starts:  # the small barrier suits starts near an optimum; a static start only as the last resort
-        starts.append(("static", problem.static_start(reach[i]), None))
+        starts.append((Start.STATIC, problem.static_start(reach[i]), None))
     result = solve_point(problem, setup.pin_model, com[i], direction, starts, setup.tolerances,
                          setup.check_points_per_interval)
     for name, x in stored:
@@ -84,7 +96,7 @@ def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> dict:
             "status": result["status"], "v_extreme_mps": result["v_extreme_mps"], "best_start": result["best_start"],
             "relative_change": change,
             "max_violation": check.get("max_violation", np.nan), "iterations": result["iterations"],
-            "solve_s": result["solve_s"], "build_s": build_s, "return_statuses": result["return_statuses"]}
+            "solve_s": result["solve_s"], "build_s": build_s}, result
 
 
 def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float, name: str, x: np.ndarray) -> dict:
@@ -96,8 +108,8 @@ def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float,
     v = -float(problem.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
     balanced = result_check["max_violation"] <= 1.0
     seconds = time.perf_counter() - start
-    record = attempt_record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v,
-                             "check": result_check, "solve_s": seconds})
+    attempt = record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v, "check": result_check,
+                      "solve_s": seconds})
     return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": v if balanced else np.nan,
             "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
-            "iterations": 0, "solve_s": seconds, "return_statuses": record}
+            "iterations": 0, "solve_s": seconds, "attempts": [attempt]}

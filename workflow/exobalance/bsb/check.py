@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import pinocchio_model as pm
-from .workspace import CLEARANCE_FOOT_POINTS, heel_up_angle
+from exobalance.mina import pinocchio_model as pm
+from exobalance.mina.workspace import CLEARANCE_FOOT_POINTS, heel_up_angle
 
 CATEGORIES = {  # name: (unit, tolerance key)
     "actuator_limit": ("fraction of the limit", "actuator_fraction"),

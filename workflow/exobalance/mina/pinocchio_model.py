@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .model import ChainParameters
+from exobalance.mina.model import ChainParameters
 
 ZERO_INERTIA = np.zeros((3, 3))
 

@@ -22,8 +22,8 @@ import pandas as pd
 from scipy.interpolate import BSpline, make_interp_spline
 from scipy.optimize import brentq
 
-from .chain import PlanarChain, left_leg_ik
-from .workspace import ContactGeometry, close_double_loop, heel_up_angle
+from exobalance.mina.chain import PlanarChain, left_leg_ik
+from exobalance.mina.workspace import ContactGeometry, close_double_loop, heel_up_angle
 
 PHASES = ("transfer", "swing")
 INSIDE_TOL = 1e-3  # m or rad: a foot plate 1 mm into the ground is a shoe's compliance, not a fault

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from .biped import _e
+from exobalance.shaping.biped import _e
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .biped import N_Q, Biped, BipedParameters, Impedance
-from .shaping import Shaping
-from .walking import SimulationOptions, StepFailure, StepResult, Walker
+from exobalance.shaping.biped import N_Q, Biped, BipedParameters, Impedance
+from exobalance.shaping.control import Shaping
+from exobalance.shaping.walking import (
+    SimulationOptions,
+    StepFailure,
+    StepResult,
+    Walker,
+)
 
 REDUCED = np.r_[2:N_Q, N_Q + 2:2 * N_Q]
 COORDINATES = ("x_m", "y_m", "phi_rad", "theta_a_rad", "theta_k_rad", "theta_h_rad", "theta_sk_rad", "theta_sa_rad")

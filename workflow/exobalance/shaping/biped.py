@@ -1,8 +1,8 @@
 """The 8-DOF planar biped of paper 002 (Table 2): kinematics, M, C, N, contacts, impacts, relabelling.
 
 Configuration q = (x, y, phi, theta_a, theta_k, theta_h, theta_sk, theta_sa) as in paper 002.
-Conventions (those of the authors' published model, see ../shared/REFERENCE.md; checked in
-tests/test_biped.py):
+Conventions (those of the model published by the authors' lab, paper 002's ref. [36]; see
+docs/energy_shaping.md, checked in tests/test_biped.py):
 
 - Absolute angles are measured counter-clockwise from the vertical; a segment at angle alpha
   points along e(alpha) = (-sin alpha, cos alpha). The walker progresses in -x, down the slope

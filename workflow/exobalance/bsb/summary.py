@@ -2,8 +2,6 @@
 the walking gait's COM state against the BSBs (paper 000, Figures 11-12)."""
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pandas as pd
 
@@ -107,46 +105,8 @@ def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-# a status (an error message) may hold ':' or ';': the record is read from its numeric end
-START_RECORD = re.compile(r"(?P<start>[^:;]+):(?P<status>.*?):(?P<iterations>\d+):(?P<v>[^:;]+):(?P<violation>[^:;]+)"
-                          r":(?P<seconds>[^:;]+)(;|$)")
-START_COLUMNS = ["level", "mode", "direction", "com_x_m", "com_y_m", "intervals", "points_per_interval", "order",
-                 "start", "return_status", "iterations", "v_mps", "max_violation", "solve_s", "passed", "best"]
-
-
-def starts(results: pd.DataFrame, level: str) -> pd.DataFrame:
-    """One row per start of every point of a BSB table, from its `return_statuses` records
-    (start:status:iterations:v:largest violation:seconds, `bsb.attempt_record`): passed when its
-    solution passes the check; best for the start the point's value came from (its largest d x v).
-    level 'sweep': a continuation sweep's table; 'refinement': a refined table's refined rows
-    (the others carry the sweep's records)."""
-    if level == "refinement":
-        results = results[results["refined"]]
-    rows = []
-    for r in results.itertuples():
-        direction = 1.0 if r.direction == "forward" else -1.0
-        records = list(START_RECORD.finditer(r.return_statuses))
-        if sum(len(m.group(0)) for m in records) != len(r.return_statuses):
-            raise ValueError(f"{r.mode} {r.direction} x={r.com_x_m}: return_statuses {r.return_statuses!r} are not "
-                             "start:status:iterations:v:violation:seconds records (results from an older run?)")
-        point = []
-        for order, m in enumerate(records):
-            start, status, iterations = m["start"], m["status"], int(m["iterations"])
-            v, violation, seconds = float(m["v"]), float(m["violation"]), float(m["seconds"])
-            point.append({"level": level, "mode": r.mode, "direction": r.direction, "com_x_m": r.com_x_m, "com_y_m": r.com_y_m,
-                          "intervals": r.intervals, "points_per_interval": r.points_per_interval, "order": order,
-                          "start": start, "return_status": status, "iterations": iterations, "v_mps": v,
-                          "max_violation": violation, "solve_s": seconds, "passed": bool(violation <= 1.0),
-                          "best": False})
-        passed = [a for a in point if a["passed"] and a["start"] == r.best_start]
-        if r.status == "balanced" and passed:
-            max(passed, key=lambda a: a["v_mps"] * direction)["best"] = True
-        rows += point
-    return pd.DataFrame(rows, columns=START_COLUMNS)
-
-
 def start_summary(starts: pd.DataFrame, gain_mps: float = 1e-4) -> pd.DataFrame:
-    """Per level, mode, direction and start name: solves, iterations, seconds, the points it gave the value
+    """From the stages' starts tables (bsb.starts.COLUMNS), per level, mode, direction and start kind: solves, iterations, seconds, the points it gave the value
     at, and where its solves were worth more than gain_mps: the points whose value would be that
     much lower (or not balanced) with the other starts' solves alone, and the largest such loss.
     A start's solves also feed later starts (the retry, the chord pass), so this is what its own
@@ -179,7 +139,7 @@ def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float
     """The paper's BSB statements beside ours (compare.COLUMNS). Grid quantities agree within half
     a grid spacing; the double BSB 'reaches' a workspace limit when its last balanced grid point is
     within one spacing of it."""
-    from .compare import COLUMNS, _row
+    from exobalance.core.compare import COLUMNS, _row
     ref = numbers.set_index("quantity")["value"]
     ours = summary.set_index(["mode", "quantity"])["value"]
     half = grid_spacing / 2

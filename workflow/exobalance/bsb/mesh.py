@@ -1,0 +1,62 @@
+"""The trajectory space of the BSB NLPs: clamped B-splines on a graded knot mesh, with the
+collocation times at which the constraints are imposed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+
+@dataclass(frozen=True)
+class Mesh:
+    horizon: float  # s, t_f
+    intervals: int  # B-spline knot intervals
+    points_per_interval: int  # collocation points per interval (constraints)
+    grading: float = 1.0  # knot i at t_f (i / intervals)^grading: > 1 refines near t = 0, where the action is
+    degree: int = 3
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.horizon * np.linspace(0.0, 1.0, self.intervals + 1) ** self.grading
+
+    @property
+    def knots(self) -> np.ndarray:
+        return np.r_[[0.0] * self.degree, self.breakpoints, [self.horizon] * self.degree]
+
+    @property
+    def n_control(self) -> int:
+        return self.intervals + self.degree
+
+    def collocation_times(self, points_per_interval: int | None = None) -> np.ndarray:
+        """`points_per_interval` equally spaced times in every knot interval, both ends included."""
+        k = points_per_interval or self.points_per_interval
+        b = self.breakpoints
+        inner = (b[:-1, None] + (b[1:] - b[:-1])[:, None] * np.arange(k)[None, :] / k).ravel()
+        return np.r_[inner, self.horizon]
+
+    def basis(self, times, derivative: int = 0) -> np.ndarray:
+        """Values (len(times) x n_control) of the B-spline basis functions or their derivative."""
+        out = np.empty((len(times), self.n_control))
+        for j in range(self.n_control):
+            coeffs = np.zeros(self.n_control)
+            coeffs[j] = 1.0
+            spline = BSpline(self.knots, coeffs, self.degree, extrapolate=False)
+            out[:, j] = spline.derivative(derivative)(times) if derivative else spline(times)
+        return np.nan_to_num(out)
+
+    def spline(self, control: np.ndarray) -> BSpline:
+        """The trajectory with control points `control` (n_control x k)."""
+        return BSpline(self.knots, control, self.degree)
+
+    @classmethod
+    def from_config(cls, mesh: dict) -> "Mesh":
+        """The mesh of a config entry {horizon_s, intervals, points_per_interval, grading} (bsb.sweep_mesh,
+        bsb.refine.<mode>, an entry of bsb.convergence.meshes; other keys are ignored)."""
+        return cls(float(mesh["horizon_s"]), int(mesh["intervals"]), int(mesh["points_per_interval"]),
+                   float(mesh["grading"]))
+
+    def label(self) -> str:
+        return (f"t_f={self.horizon:g}s, {self.intervals} intervals (grading {self.grading:g}) x "
+                f"{self.points_per_interval} points, degree {self.degree}")

@@ -1,0 +1,173 @@
+"""The BSB method: how each grid point's value is found.
+
+1. Sweep (stage bsb), on the coarse sweep mesh: each grid row by continuation, left to right, every
+   point started from its static configuration and from its left neighbour's solution (with its
+   multipliers), then right to left from the right neighbour's; the better checked result wins
+   (`sweep_row`). An optimum that fails the independent check is solved once more from itself with
+   larger margins (start 'retry', in `solve.solve_point`).
+2. Refinement (stages bsb_refine_points and bsb_refine), on the mode's converged mesh.
+Second level of the BSB method: the sweep's solutions re-solved on the mode's converged mesh.
+
+The continuation sweeps (stage bsb) search each point's optimum on a coarse mesh, where a solve is
+cheap; the convergence study shows that mesh's v_extreme 2-18 % below the converged one (the
+coarse spline space cannot express the fastest recoveries). Each point the sweep balanced is
+therefore solved twice more on the converged mesh, and the better checked solution kept: from its
+sweep solution projected there (least squares on the new collocation times), with a small monotone
+barrier so that IPOPT stays with that optimum instead of re-searching from the interior; and cold,
+from its static configuration with the sweep's adaptive barrier, which on the finer mesh can reach
+a better local optimum than the coarse one led to (measured: 0.9045 vs 0.9038 m/s at single
+contact X = 0.02 m forward). Beyond the ends of the refined range, the next point out is solved
+from its refined neighbour (continuation on the converged mesh), outwards until one is not
+balanced: the converged mesh may balance points the coarse one could not. The points beyond that
+keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
+the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
+Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
+each neighbour's refined solution, until no such start is left: a boundary varies smoothly with x,
+and such a dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s
+from X = -0.28 m's solution; starting every point from both neighbours instead, measured on 126
+of those some 160 solves, took 1,772 s and gained more than 1e-4 m/s only at points below the chord).
+The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
+bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from exobalance.bsb.mesh import Mesh
+from exobalance.bsb.problem import DIRECTIONS, BSBProblem
+from exobalance.bsb.results import (
+    _sweep_at,
+    result_rows,
+    stored_final_configuration,
+    stored_solution,
+)
+from exobalance.bsb.setup import RefineNLPs, Setup
+from exobalance.bsb.solve import better_result, solve_point
+from exobalance.bsb.starts import Start
+
+
+def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
+              tolerances, check_points_per_interval: int, log=None, continuation: bool = True) -> list[dict]:
+    """All points of one grid row in one direction by continuation: a sweep left to right, each
+    point started from its static configuration (`reach`) and from its left neighbour's solution,
+    then a sweep right to left started from the right neighbour's; the better checked result wins.
+    continuation=False is the plain baseline: one cold static start per point."""
+    order = np.argsort(points[:, 0])
+    results: dict[int, dict] = {}
+    for sweep in (order, order[::-1]) if continuation else (order,):
+        previous = None
+        for i in sweep:
+            starts = [] if i in results else [(Start.STATIC, problem.static_start(reach[i]), None)]
+            if continuation and previous is not None and previous["status"] == "balanced":
+                starts.append((Start.NEIGHBOUR, previous["x"], previous["multipliers"]))
+            if starts:
+                result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
+                                     check_points_per_interval)
+                results[i] = better_result(results[i], result, direction) if i in results else result
+            previous = results[i]
+            if log and starts:
+                log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
+                    f"v={results[i]['v_extreme_mps']:.4f} ({results[i]['iterations']} it, {results[i]['solve_s']:.2f} s)")
+    return [results[i] for i in range(len(points))]
+
+def sweep(setup: Setup, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
+    """sweep_row with the run's check settings: the results and their result_rows table."""
+    results = sweep_row(problem, setup.pin_model, points, reach, DIRECTIONS[direction_name], setup.tolerances,
+                        setup.check_points_per_interval, log, continuation)
+    return results, result_rows(problem, points, direction_name, results, setup.check_points_per_interval)
+
+
+CHORD_RETRY_MIN_GAIN_MPS = 1e-4
+"""A neighbour's solution is tried again at a point below the chord only once its d * v has grown by
+more than this since the last try: smaller changes give the same start in effect (measured: single
+X = -0.12 and -0.10 m backward re-solved on 1e-5 m/s changes of each other, 88 s, no gain)."""
+
+
+def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+               direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
+    """bsb.solve_point results on the converged mesh for the points of one grid row (None: not
+    refined, the sweep's outcome stands): refine_points at every point, then continue_row."""
+    indices = np.arange(len(points))
+    results = refine_points(setup, nlps, sweep_mesh, points, reach, direction_name, trajectories, indices, log)
+    return continue_row(setup, nlps, points, direction_name, results, log)
+
+
+def refine_points(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+                  direction_name: str, trajectories: pd.DataFrame, indices, log=None) -> list[dict | None]:
+    """The refinement's first step at the row's points `indices`, each independent of the others (so
+    they may be solved in any order or process): at every point the sweep balanced, from the sweep's
+    solution ('sweep'), from the static configuration ('static') and, if nlps.rest_start, from rest
+    in the configuration the sweep's solution ends in ('rest'), the best kept; None elsewhere.
+    The rest start is cold: the finer mesh's optimum near the sweep's end pose is often a better one
+    than the sweep's start, kept near its coarse path by the small barrier, reaches."""
+    results: list[dict | None] = [None] * len(points)
+    for i in indices:
+        x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, points[i])
+        if x0 is not None:
+            _solve(setup, nlps.near, points, i, direction_name, (Start.SWEEP, x0, None), results, log)
+            static = [(Start.STATIC, reach[i])]
+            if nlps.rest_start:
+                static.append((Start.REST, stored_final_configuration(nlps.near, trajectories, direction_name, points[i])))
+            for name, q in static:
+                _solve(setup, nlps.cold, points, i, direction_name, (name, nlps.cold.static_start(q), None), results, log)
+    return results
+
+
+def part_indices(points: np.ndarray, sweep_rows: pd.DataFrame, parts: int, part: int) -> np.ndarray:
+    """The points (indices into `points`) whose refine_points step is part `part` of `parts` (stage
+    bsb_refine_points): the points the sweep balanced, in the order of `points`, dealt out in turn, so
+    that each part gets an equal share of the solves (the others need none)."""
+    balanced = np.flatnonzero(_sweep_at(points, sweep_rows)["status"].to_numpy() == "balanced")
+    return balanced[part::parts]
+
+
+def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
+                 results: list[dict | None], log=None) -> list[dict | None]:
+    """The refinement's steps along the row after refine_points (`results`, updated in place and
+    returned): outwards from the refined range's ends from the neighbour's refined solution
+    ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
+    every point below its neighbours' chord (below_chord) from each neighbour's refined solution
+    ('chord'), until no new start is left (CHORD_RETRY_MIN_GAIN_MPS)."""
+    direction = DIRECTIONS[direction_name]
+    order = np.argsort(points[:, 0])
+    for sweep in (order, order[::-1]):
+        for previous, i in zip(sweep[:-1], sweep[1:]):
+            balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
+            if balanced[0] and not balanced[1]:
+                _solve(setup, nlps.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"], None),
+                       results, log)
+    tried = {}  # (point, neighbour): the neighbour's d * v when its solution was last tried there
+    while True:
+        speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
+                          for r in results])
+        starts = [(order[k], j) for k in below_chord(points[order, 0], speed[order]) for j in order[[k - 1, k + 1]]
+                  if speed[j] > tried.get((order[k], j), -np.inf) + CHORD_RETRY_MIN_GAIN_MPS]
+        if not starts:
+            return results
+        for i, j in starts:
+            tried[i, j] = speed[j]
+            _solve(setup, nlps.near, points, i, direction_name, (Start.CHORD, results[j]["x"], None), results, log)
+
+
+def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direction_name: str, start: tuple,
+           results: list[dict | None], log) -> None:
+    """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result)."""
+    direction = DIRECTIONS[direction_name]
+    result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
+                         setup.check_points_per_interval)
+    if log:
+        log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
+            f"v={result['v_extreme_mps']:.4f} ({result['attempts'][-1]['return_status']}; {result['solve_s']:.2f} s)")
+    results[i] = result if results[i] is None else better_result(results[i], result, direction)
+
+
+def below_chord(x: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """Indices k (x ascending) whose speed (d * v_extreme; NaN: not balanced) lies below the chord
+    of both neighbours' (k - 1, k + 1, both balanced). A boundary is a maximum over trajectories and
+    varies smoothly with x, so a point below its neighbours' chord is likely a worse local optimum:
+    the refinement solves it again from each neighbour's solution (start 'chord')."""
+    k = np.arange(1, len(x) - 1)
+    chord = speed[k - 1] + (speed[k + 1] - speed[k - 1]) * (x[k] - x[k - 1]) / (x[k + 1] - x[k - 1])
+    with np.errstate(invalid="ignore"):
+        return k[speed[k] < chord]  # False wherever a NaN is involved

@@ -1,0 +1,90 @@
+"""Everything the BSB NLPs of one run share, built from the parameter tables and the config, and
+the NLPs of the refinement.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from exobalance.bsb.check import Tolerances
+from exobalance.bsb.mesh import Mesh
+from exobalance.bsb.problem import BSBProblem, ContactLimits, Margins
+from exobalance.mina import actuator, model, pinocchio_model
+from exobalance.mina.actuator import LLA
+from exobalance.mina.chain import PlanarChain
+from exobalance.mina.workspace import ContactGeometry, ContactKinematics
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything the NLPs of one run share, from the tables and the config's model, actuator,
+    workspace and bsb sections; `problem(mode, mesh)` builds one NLP."""
+    chain: PlanarChain
+    joints: list
+    lla: LLA
+    geometry: ContactGeometry
+    limits: ContactLimits
+    pin_model: object
+    tolerances: object
+    check_points_per_interval: int
+    ipopt_options: dict
+    margins: Margins
+    retry_margins: Margins | None  # None: no retry
+
+    @classmethod
+    def from_config(cls, tables: dict, config: dict) -> "Setup":
+        bsb = config["bsb"]
+        params, _, _ = model.build_parameters(tables, config["model"]["fixed_joint_1_deg"],
+                                              config["physics"]["gravity_mps2"])
+        geometry = ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], config["workspace"]["max_heel_up_deg"])
+        _, lla = actuator.fit_table(tables["gear_ratio_data"], tables["lla_actuator"].iloc[0],
+                                    config["actuator"]["gear_ratio_degree"], "")
+        joints = actuator.dh_joints(tables["dh_joint_map"], tables["lla_joint_map"], tables["passive_torque"])
+        limits = ContactLimits(bsb["friction_coefficient"], geometry.heel_a, geometry.toe_b, geometry.patch_c)
+        pin_model = pinocchio_model.build_model(params, pinocchio_model.foot_points(
+            geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
+        tolerances = Tolerances(**bsb["tolerances"])
+        retry = bsb["retry_constraint_margin"]
+        return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model, tolerances,
+                   bsb["check_points_per_interval"],
+                   {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
+                   Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None)
+
+    def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", **ipopt_options) -> BSBProblem:
+        contact = ContactKinematics(self.chain, self.geometry, mode)
+        return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
+                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins)
+
+
+
+def grid_points(grid: pd.DataFrame, x_window) -> tuple[np.ndarray, np.ndarray]:
+    """(COM points, reaching configurations) of the workspace grid's BSB points inside x_window."""
+    sel = grid[grid["bsb"] & grid["in_workspace"] & grid["com_x_m"].between(*x_window)]
+    sel = sel.sort_values(["com_y_m", "com_x_m"])
+    return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+
+
+def near_start_options(bsb: dict, limits: dict) -> dict:
+    """IPOPT options for starts near an optimum: the small monotone barrier of bsb.refine.mu_init
+    (the default barrier, 0.1, pushes a projected solution far into the interior first), and the
+    iteration and time limits of `limits` (a config section with max_iterations, max_wall_time_s)."""
+    return {"ipopt.mu_init": float(bsb["refine"]["mu_init"]), "ipopt.mu_strategy": "monotone",
+            "ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
+
+
+@dataclass
+class RefineNLPs:
+    """The NLP on a converged mesh, built twice: IPOPT's options are fixed when it is built."""
+    near: BSBProblem  # for starts near an optimum (near_start_options)
+    cold: BSBProblem  # for the static starts: the sweep's adaptive barrier
+    rest_start: bool = False  # also the static start at the sweep optimum's final configuration
+
+
+def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
+    """The refinement's NLPs on the converged mesh, with its iteration and time limits (bsb.refine)."""
+    mesh, limits = Mesh.from_config(bsb["refine"][mode]), bsb["refine"]
+    cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
+    return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold),
+                      mode in limits["rest_start_modes"])

@@ -1,0 +1,139 @@
+"""Solving one grid point: each start in a forked process that dies with its job and is killed
+at a hard time limit, each solution checked independently, the best checked one kept.
+"""
+from __future__ import annotations
+
+import ctypes
+import multiprocessing
+import os
+import signal
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from exobalance.bsb.check import check
+from exobalance.bsb.starts import Start, record
+
+if TYPE_CHECKING:  # (problem imports this module)
+    from exobalance.bsb.problem import BSBProblem
+
+INFEASIBLE = ("Infeasible_Problem_Detected",)
+
+
+def hard_time_limit(max_wall_time_s: float) -> float:
+    """The time after which `guarded_solve` kills a solve: IPOPT checks its own wall time limit only
+    between iterations, so a solve stuck inside one factorization needs this one."""
+    return 2.0 * max_wall_time_s + 10.0
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Linux: this process is killed when its parent dies (an interrupted run leaves no solve running)."""
+    try:
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+    except (AttributeError, OSError):  # not Linux: the child ends at its hard time limit instead
+        return
+    if os.getppid() != parent_pid:  # the parent died before prctl
+        os._exit(1)
+
+
+def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> None:
+    _die_with_parent(parent_pid)
+    try:
+        result = problem.solve(*args)
+        result["multipliers"] = tuple(np.asarray(m).ravel() for m in result["multipliers"])
+        connection.send(result)
+    except Exception as err:  # sent to the parent, which records it as this start's failure
+        connection.send(err)
+    finally:
+        connection.close()
+
+
+def guarded_solve(problem: BSBProblem, *args) -> dict:
+    """problem.solve(*args) in a forked child process (it inherits the built NLP), killed after
+    `problem.hard_time_limit` seconds: a solve that hangs inside the linear algebra (where IPOPT's
+    own time limit is never checked) or kills its process fails this start only. An exception
+    in the solve is raised here; a timeout or a dead child raise RuntimeError."""
+    if not np.isfinite(problem.hard_time_limit):
+        return problem.solve(*args)
+    context = multiprocessing.get_context("fork")
+    receiver, sender = context.Pipe(duplex=False)
+    child = context.Process(target=_solve_in_child, args=(problem, sender, args, os.getpid()), daemon=True)
+    start = time.perf_counter()
+    child.start()
+    sender.close()
+    try:
+        if not receiver.poll(problem.hard_time_limit):
+            raise RuntimeError(f"hard time limit: no result after {problem.hard_time_limit:g} s")
+        try:
+            result = receiver.recv()
+        except EOFError:
+            child.join(5.0)
+            raise RuntimeError(f"the solve's process died (exit code {child.exitcode})") from None
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+        receiver.close()
+    if isinstance(result, Exception):
+        raise result
+    result["solve_s"] = time.perf_counter() - start
+    return result
+
+
+def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
+                tolerances, check_points_per_interval: int) -> dict:
+    """Solve from each start (kind, x0, multipliers or None) and keep the best solution that
+    passes the independent check. If the best optimum fails the check (between the collocation
+    points), it is solved once more from itself with the retry margins (Start.RETRY). `attempts`:
+    every start's record (starts.record), in order.
+
+    status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
+    infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
+    restoration failure, a solution that fails the check)."""
+    attempts = []
+
+    def attempt(name, x0, multipliers, retry=False):
+        start = time.perf_counter()
+        try:
+            result = guarded_solve(problem, point, direction, x0, multipliers, retry)
+        except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
+            attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0,
+                             "solve_s": time.perf_counter() - start, "v": np.nan})
+            return
+        result["start"] = name
+        attempts.append(result)
+        if result["success"]:
+            result["check"] = check(problem, pin_model, result["x"], point, check_points_per_interval, tolerances)
+
+    for name, x0, multipliers in starts:
+        attempt(name, x0, multipliers)
+    optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
+    if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
+        attempt(Start.RETRY, optimum["x"], optimum["multipliers"], retry=True)
+    passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
+    best = max(passed, key=lambda a: a["v"] * direction, default=None)
+    work = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
+              "solve_s": sum(a["solve_s"] for a in attempts),
+              "attempts": [record(a) for a in attempts]}
+    if best is not None:
+        return {**work, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
+                "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
+    infeasible = all(a["return_status"] in INFEASIBLE for a in attempts)
+    checked = [a for a in attempts if "check" in a]
+    closest = min(checked, key=lambda a: a["check"]["max_violation"]) if checked else None
+    return {**work, "status": "no_balanced_state" if infeasible else "solver_failure", "v_extreme_mps": np.nan,
+            "best_start": closest["start"] if closest else "", "x": closest["x"] if closest else None,
+            "check": closest["check"] if closest else None}
+
+
+def better_result(a: dict, b: dict, direction: float) -> dict:
+    """The better of two results for one point (a balanced one with the larger d * v), with the
+    work of both."""
+    work = {k: a[k] + b[k] for k in ("starts", "iterations", "solve_s")}
+    work["attempts"] = a["attempts"] + b["attempts"]
+    balanced = [r for r in (a, b) if r["status"] == "balanced"]
+    if balanced:
+        return {**max(balanced, key=lambda r: r["v_extreme_mps"] * direction), **work}
+    status = "no_balanced_state" if a["status"] == b["status"] == "no_balanced_state" else "solver_failure"
+    return {**b, **work, "status": status}

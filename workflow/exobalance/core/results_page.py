@@ -1,0 +1,92 @@
+"""The results page: the pipeline's comparisons with both papers and its key tables, as one
+Markdown page (results/page/results.md) written from the stages' own tables. docs/results.md is the
+paper run's copy."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+OUTCOMES = ("balanced", "no_balanced_state", "solver_failure")
+
+
+def _markdown(table: pd.DataFrame) -> str:
+    lines = ["| " + " | ".join(map(str, table.columns)) + " |", "|" + "---|" * len(table.columns)]
+    lines += ["| " + " | ".join(map(str, row)) + " |" for row in table.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+def bsb_outcomes(summary: pd.DataFrame) -> pd.DataFrame:
+    """Per contact mode: solves per direction and outcome, and the balanced range of both levels."""
+    value = summary.set_index(["mode", "quantity"])["value"]
+    rows = []
+    for mode in ("single", "double"):
+        row = {"contact": mode}
+        for direction in ("forward", "backward"):
+            counts = [int(value.get((mode, f"{direction}_{o}"), 0)) for o in OUTCOMES]
+            row[f"{direction}: balanced / no balanced state / solver failure"] = " / ".join(map(str, counts))
+        for level, prefix in (("converged mesh", ""), ("sweep mesh", "sweep_")):
+            low, high = value[(mode, f"{prefix}balanced_x_min")], value[(mode, f"{prefix}balanced_x_max")]
+            row[f"balanced both ways, {level} (m)"] = "none" if np.isnan(low) else f"[{low:.2f}, {high:.2f}]"
+        row["workspace at this row (m)"] = (f"[{value[(mode, 'workspace_x_min')]:.3f}, "
+                                            f"{value[(mode, 'workspace_x_max')]:.3f}]")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def gait_inside(table: pd.DataFrame) -> pd.DataFrame:
+    """The gait's COM states against the BSB of each phase's contact mode (Figure 12)."""
+    rows = []
+    for r in table.itertuples():
+        exit_text = ("never" if np.isnan(r.first_exit_s) else
+                     f"t = {r.first_exit_s:.2f} s ({100 * r.first_exit_phase_fraction:.0f} % of the phase), "
+                     f"X = {r.first_exit_com_x_m:.3f} m, v = {r.first_exit_com_vx_mps:.2f} m/s")
+        rows.append({"phase": r.phase, "BSB": r.bsb_mode, "inside": f"{100 * r.inside_fraction:.0f} %",
+                     "first exit": exit_text})
+    return pd.DataFrame(rows)
+
+
+def convergence(table: pd.DataFrame) -> pd.DataFrame:
+    """The discretization study: one row per mesh, one column per study point, v_extreme and its
+    change against the reported mesh (bold)."""
+    points = table[["mode", "direction", "com_x_m"]].drop_duplicates()
+    out = pd.DataFrame({"mesh": list(dict.fromkeys(table["mesh"]))})
+    for p in points.itertuples(index=False):
+        at = table[(table["mode"] == p.mode) & (table["direction"] == p.direction) & (table["com_x_m"] == p.com_x_m)]
+        cells = {}
+        for r in at.itertuples():
+            if r.status != "balanced":
+                cells[r.mesh] = r.status
+            elif r.reported_mesh:
+                cells[r.mesh] = f"**{r.v_extreme_mps:.3f}** (reported)"
+            else:
+                cells[r.mesh] = f"{r.v_extreme_mps:.3f} ({100 * r.relative_change_to_reported:+.1f} %)"
+        out[f"{p.mode} X = {p.com_x_m:.2f} m {p.direction}"] = [cells.get(m, "not solved") for m in out["mesh"]]
+    return out
+
+
+def gait_checks(table: pd.DataFrame) -> pd.DataFrame:
+    return pd.DataFrame({"quantity": table["quantity"], "value": [f"{v:.4g}" for v in table["value"]],
+                         "unit": table["unit"], "meaning": table["meaning"]})
+
+
+def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
+    """texts: the stages' paper-versus-ours Markdown (compare, bsb, shaping); tables: the BSB summary,
+    the gait against the BSBs, the convergence study, the gait checks."""
+    sections = [
+        "# Results\n\nWritten by the pipeline (stage `results_page`) from its own tables; every number here "
+        "is in a Parquet file under `results/`. \"agrees\" means within the precision the paper prints the "
+        "value with; the notes say why where they differ.",
+        "## Paper 000: model, actuator, workspaces, gait\n\nFrom `results/compare/paper_vs_ours.parquet`.\n\n"
+        + texts["compare"].strip(),
+        "## Paper 000: balance stability boundaries\n\nFrom `results/bsb/paper_vs_ours.parquet`.\n\n"
+        + texts["bsb"].strip(),
+        "Outcomes per contact mode (`results/bsb/summary.parquet`):\n\n" + _markdown(bsb_outcomes(tables["summary"])),
+        "The gait's COM states against the BSB of each phase (`results/bsb/gait_inside.parquet`, Figure 12):\n\n"
+        + _markdown(gait_inside(tables["gait_inside"])),
+        "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and its "
+        "change against the mode's reported mesh.\n\n" + _markdown(convergence(tables["convergence"])),
+        "## Reference gait\n\n`results/gait/checks.parquet`:\n\n" + _markdown(gait_checks(tables["gait_checks"])),
+        "## Paper 002: Tables 3 and 4\n\nFrom `results/shaping/table3.parquet` and `table4.parquet`.\n\n"
+        + texts["shaping"].strip(),
+    ]
+    return "\n\n".join(sections) + "\n"
