@@ -83,6 +83,7 @@ bsb:
   x_window_m:
   - -10.0
   - 10.0
+  grid_stride: 1
   refine:
     single: {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5}
     double: {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}

@@ -78,29 +78,6 @@ def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afr
     assert solved == [0.0, 0.02]
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_tasks_run_by_priority_and_hand_out_the_tasks_they_make_possible(workers):
-    """_run_by_priority on str.upper tasks: with one process strictly lowest priority first, and a
-    task handed out by a finished one (priority 0) runs before those still waiting; with two, every
-    task still runs once and each output reaches its own handler."""
-    ran = []
-
-    def record(name, more=()):
-        def then(output):
-            assert output == name.upper()
-            ran.append(name)
-            return list(more)
-        return then
-
-    follow_up = [(0, str.upper, ("d",), record("d"))]
-    tasks = [(3, str.upper, ("c",), record("c")), (1, str.upper, ("a",), record("a", follow_up)),
-             (2, str.upper, ("b",), record("b"))]
-    bench._run_by_priority(workers, tasks)
-    assert sorted(ran) == ["a", "b", "c", "d"]
-    if workers == 1:
-        assert ran == ["a", "d", "b", "c"]
-
-
 def test_runs_compare_across_configs_that_differ_only_in_the_methods_jobs_and_starts():
     """bench._solved_with, which decides whether a stored baseline and a method run may be compared:
     bsb.refine.parts (jobs, not results), the method's rest start modes (not used by the baseline;

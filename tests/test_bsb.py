@@ -605,9 +605,11 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
     assert [r["v_extreme_mps"] for r in results[1:3]] == pytest.approx([0.5 + step, 0.45 + step])
 
 
-def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_path):
-    """The pipeline's path (stage bsb_refine_points: part_indices and refine_points for each of 2 parts,
-    each part's first_step_table through a Parquet file; stage bsb_refine: first_step_results, then
+@pytest.mark.parametrize("n_parts, dealt", [(2, [[0, 2, 5], [1, 4]]),
+                                            (6, [[0], [1], [2], [4], [5], []])])  # one point per job
+def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_path, n_parts, dealt):
+    """The pipeline's path (stage bsb_refine_points: part_indices and refine_points for each part,
+    2 parts or one point per part, each part's first_step_table through a Parquet file; stage bsb_refine: first_step_results, then
     continue_row) against refine_row in one process, on a stubbed solver: every point the sweep balanced
     is in exactly one part, the same solves are made, the solutions come back bit for bit and the
     refined tables are equal. X = 0.06 m, not balanced by the sweep, is first solved from a neighbour;
@@ -644,15 +646,15 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
 
     one_process = bsb.refine_row(setup, nlps, SWEEP, points, np.zeros(n), "forward", None)
     one_process_calls, calls[:] = list(calls), []
-    parts = [bsb.part_indices(points, sweep_rows, 2, part) for part in range(2)]
-    assert [list(p) for p in parts] == [[0, 2, 5], [1, 4]]
+    parts = [bsb.part_indices(points, sweep_rows, n_parts, part) for part in range(n_parts)]
+    assert [list(p) for p in parts] == dealt
     for part, indices in enumerate(parts):
         results = bsb.refine_points(setup, nlps, SWEEP, points, np.zeros(n), "forward", None, indices)
         bsb.first_step_table(points, results).to_parquet(tmp_path / f"part{part}.parquet")
         bsb.start_table("refinement", "single", "forward", points, results, SWEEP).to_parquet(
             tmp_path / f"part{part}_starts.parquet")
-    first_step, first_starts = (pd.concat([pd.read_parquet(tmp_path / f"part{part}{kind}.parquet") for part in range(2)],
-                                          ignore_index=True) for kind in ("", "_starts"))
+    first_step, first_starts = (pd.concat([pd.read_parquet(tmp_path / f"part{part}{kind}.parquet")
+                                           for part in range(n_parts)], ignore_index=True) for kind in ("", "_starts"))
     in_parts = bsb.continue_row(setup, nlps, points, "forward", bsb.first_step_results(first_step, first_starts, points))
 
     assert sorted(calls) == sorted(one_process_calls) and ("neighbour", 3, tuple(solutions[2])) in calls

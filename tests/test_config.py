@@ -87,3 +87,19 @@ def test_config_readme_is_the_schema():
     from exobalance.core import config_docs
     assert (REPO / "config" / "README.md").read_text() == config_docs.markdown(SCHEMA), (
         "config/README.md is out of date: python -m exobalance.core.config_docs > config/README.md")
+
+
+def test_the_ci_workflow_is_a_valid_github_actions_workflow():
+    """.github/workflows/ci.yml against the GitHub Actions workflow schema (check-jsonschema's
+    vendored copy), and it runs the README's test command."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    workflow = REPO / ".github" / "workflows" / "ci.yml"
+    checker = str(Path(sys.executable).parent / "check-jsonschema")
+    done = subprocess.run([checker, "--builtin-schema", "vendor.github-workflows", str(workflow)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    steps = yaml.safe_load(workflow.read_text())["jobs"]["test"]["steps"]
+    assert any("make test" in step.get("run", "") for step in steps)
+    assert any(step.get("with", {}).get("python-version") == "3.11" for step in steps)

@@ -21,3 +21,18 @@ def test_an_edited_import_changes_the_modules_and_the_hash(tmp_path):
     os.utime(package / "b.py", ns=(stat.st_atime_ns, stat.st_mtime_ns + 1))  # a coarse clock: 1 ns later
     assert names() == ["__init__.py", "a.py", "b.py", "c.py"]
     assert provenance.code_hash(script, package) != before
+
+
+def test_benchmark_files_are_assigned_to_their_rules(tmp_path):
+    """The rule of a benchmark file is the longest rule name its name starts with (bsb_refine_points
+    before bsb_refine before bsb), and the per-rule table sums and maximizes by hand."""
+    from exobalance.core import benchmarks
+    for name, rule in [("bsb_single_forward", "bsb"), ("bsb_refine_single_forward", "bsb_refine"),
+                       ("bsb_refine_points_double_backward_3", "bsb_refine_points"), ("workspace_single", "workspace"),
+                       ("bsb_convergence_point_0", "bsb_convergence_point"), ("model", "model")]:
+        assert benchmarks.rule_of(tmp_path / f"{name}.benchmark.tsv") == rule
+    header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    for name, seconds, rss in [("bsb_single_forward", 600.0, 400.0), ("bsb_double_forward", 200.0, 450.0)]:
+        (tmp_path / f"{name}.benchmark.tsv").write_text(header + f"{seconds}\t0:10:00\t{rss}\t0\t0\t0\t0\t0\t0\t0\n")
+    row = benchmarks.table(tmp_path).set_index("rule").loc["bsb"]
+    assert (row["jobs"], row["longest_s"], row["total_s"], row["max_rss_mb"]) == (2, 600.0, 800.0, 450.0)

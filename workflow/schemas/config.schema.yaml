@@ -471,6 +471,14 @@ properties:
         default:
         - -10.0
         - 10.0
+      grid_stride:
+        type: integer
+        minimum: 1
+        maximum: 100
+        description: 'Every K-th grid point of each BSB row is solved, from the row''s first (1: all; 2: a reduced
+          grid of every other point). The convergence study''s points are solved whatever it says.'
+        unit: '-'
+        default: 1
       refine:
         type: object
         description: 'The second level of the BSB method (stage bsb_refine): each point the sweep balanced

@@ -7,18 +7,12 @@ baseline: the same formulation on the converged mesh, one cold static start per 
           generation), no IPOPT time limit (only the refinement's hard limit on a solve stuck
           inside the linear algebra), the refinement's iteration limit, IPOPT's default
           MUMPS ordering and scaling, one process: what a researcher would first write.
-method:   the pipeline's two levels: continuation sweeps both ways on the coarse sweep mesh (NLP
-          built once per mode with compiled point derivatives, multiplier warm starts plus the
-          static start, a retry with larger margins for optima that fail the check), then every
-          point re-solved on the converged mesh from its sweep solution and from its static
-          configuration, the outward continuation and the points below their neighbours' chord
-          from the neighbours (stage bsb_refine), on two worker processes: each (mode, direction)'s
-          sweep, then a task per point for the refinement's first step (bsb.refine_points:
-          independent per point), then its continue_row, whichever is possible and most urgent first
-          (the same solves as the pipeline's jobs, in finer tasks, so that no process idles while the
-          longest row's refinement runs alone).
+method:   the pipeline's own BSB stages (sweeps, refinement in parts, along the rows; the
+          convergence study left out), run by Snakemake on `--cores 2` in a folder of their
+          own (results/bench/stride<K>/method_run/) from a copy of the workspace stage's
+          results: the same jobs and the same scheduler as `make run`.
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
-    python -m exobalance.bench [--config config/config.yaml] [--stride K] [--run method baseline]
+    python -m exobalance.bsb.bench [--config config/config.yaml] [--stride K] [--run method baseline]
                                [--baseline-workers 2]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
 the baseline saves every point as it is solved (stride<K>/baseline_parts/), so a killed baseline
@@ -31,11 +25,12 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
-import heapq
-import itertools
 import json
 import multiprocessing
+import os
 import shutil
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -44,9 +39,10 @@ import pandas as pd
 import yaml
 
 from exobalance import bsb
-from exobalance.core import provenance, tables
+from exobalance.core import processes, provenance, tables
 
-RUNS = {"method": 2, "baseline": 1}  # run name: worker processes
+RUNS = {"method": 2, "baseline": 1}  # run name: cores (method: Snakemake's) or worker processes (baseline)
+MODES = ("single", "double")
 SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
 
 
@@ -65,127 +61,32 @@ def _grid_setup(config: dict, mode: str, stride: int, root: Path):
     """(bsb.Setup, grid points, reaching configurations) of a mode's paper grid (every stride-th point)."""
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
-    points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"])
-    return bsb.Setup.from_config(loaded, config), points[::stride], reach[::stride]
+    points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"], stride)
+    return bsb.Setup.from_config(loaded, config), points, reach
 
 
-@dataclasses.dataclass
-class _MethodNLPs:
-    setup: bsb.Setup
-    points: np.ndarray
-    reach: np.ndarray
-    sweep_mesh: bsb.Mesh
-    sweep: bsb.BSBProblem
-    refine: bsb.RefineNLPs
+def method_run(config_path: Path, stride: int, root: Path, out: Path, cores: int) -> dict:
+    """The pipeline's BSB stages on the grid (every stride-th point, `bsb.grid_stride`), run by
+    Snakemake in out/method_run from a copy of root's workspace results: the refined rows of both
+    modes, the wall time of that Snakemake call (no NLP build time apart: it is in the jobs)."""
+    workdir = (out / "method_run").resolve()
+    shutil.rmtree(workdir, ignore_errors=True)
+    (workdir / "results").mkdir(parents=True)
+    (workdir / "config").symlink_to(root / "config")
+    shutil.copytree(root / "results" / "workspace", workdir / "results" / "workspace")
+    override = workdir / "bench.yaml"
+    override.write_text(yaml.safe_dump({"bsb": {"grid_stride": stride}}))
+    def snakemake(*args):  # targets first: --configfile takes every name after it
+        subprocess.run([str(Path(sys.executable).parent / "snakemake"), *args, "--snakefile", str(root / "Snakefile"),
+                        "--directory", str(workdir), "--cores", str(cores),
+                        "--configfile", str(config_path.resolve()), str(override)], check=True)
 
-
-_BUILT: dict = {}  # the method's NLPs per (mode, stride, root), built once in each worker process
-
-
-def _method_nlps(config: dict, mode: str, stride: int, root: Path) -> tuple[_MethodNLPs, float]:
-    """This process's NLPs of a mode (built on first use) and the seconds spent building them now."""
-    key = (mode, stride, str(root))
-    if key in _BUILT:
-        return _BUILT[key], 0.0
-    setup, points, reach = _grid_setup(config, mode, stride, root)
+    snakemake(*[f"results/workspace/MANIFEST.{mode}.sha256" for mode in MODES], "--touch")  # the copy is up to date
     start = time.perf_counter()
-    sweep_mesh = bsb.Mesh.from_config(config["bsb"]["sweep_mesh"])
-    built = _MethodNLPs(setup, points, reach, sweep_mesh, setup.problem(mode, sweep_mesh),
-                        bsb.refine_problems(setup, config["bsb"], mode))
-    _BUILT[key] = built
-    return built, time.perf_counter() - start
-
-
-def _method_sweep(config, mode, direction, stride, root):
-    """Stage bsb's continuation sweeps of one (mode, direction): (rows, trajectories, build seconds)."""
-    nlps, build_s = _method_nlps(config, mode, stride, root)
-    results, rows = bsb.sweep(nlps.setup, nlps.sweep, nlps.points, nlps.reach, direction)
-    return rows, bsb.trajectory_rows(nlps.sweep, nlps.points, direction, results), build_s
-
-
-def _method_point(config, mode, direction, stride, root, i, trajectories):
-    """bsb.refine_points at point i alone: (its result or None, build seconds)."""
-    nlps, build_s = _method_nlps(config, mode, stride, root)
-    results = bsb.refine_points(nlps.setup, nlps.refine, nlps.sweep_mesh, nlps.points, nlps.reach, direction,
-                                       trajectories, [i])
-    return results[i], build_s
-
-
-def _method_finish(config, mode, direction, stride, root, results, sweep_rows):
-    """bsb.continue_row after all points' first step, and the rows: (rows, build seconds)."""
-    nlps, build_s = _method_nlps(config, mode, stride, root)
-    results = bsb.continue_row(nlps.setup, nlps.refine, nlps.points, direction, results)
-    return bsb.refined_rows(nlps.refine.near, nlps.points, direction, results,
-                                   nlps.setup.check_points_per_interval, sweep_rows), build_s
-
-
-@dataclasses.dataclass
-class _MethodRun:
-    """What the method's tasks hand back: each (mode, direction)'s rows, by its rank in SWEEPS, and
-    the NLP build seconds of all processes."""
-    rows: dict = dataclasses.field(default_factory=dict)
-    build_s: float = 0.0
-
-
-def _method_tasks(config: dict, stride: int, root: Path, rank: int, mode: str, direction: str,
-                  collected: _MethodRun) -> list:
-    """The first task of one (mode, direction) of the method, whose completion hands out the next
-    (see _run_by_priority): the sweep; then each point's first refinement step (refine_points, a task
-    per point: they are independent); then continue_row once all are in. Priority: a row's last step
-    first, the sweeps last, and between rows the order of SWEEPS."""
-    task = (config, mode, direction, stride, root)
-    row: dict = {}
-
-    def then(step):  # the handler of one task's output, which also counts its build seconds
-        def handle(output):
-            collected.build_s += output[-1]
-            return step(*output[:-1])
-        return handle
-
-    def finish_when_complete():
-        if row["missing"]:
-            return []
-        return [((0, rank), _method_finish, task + (row["results"], row["sweep_rows"]), then(finished))]
-
-    def swept(sweep_rows, trajectories):
-        row.update(sweep_rows=sweep_rows, results=[None] * len(sweep_rows), missing=set(range(len(sweep_rows))))
-        return [((1, rank, i), _method_point, task + (i, trajectories), then(point_done(i)))
-                for i in range(len(sweep_rows))] or finish_when_complete()
-
-    def point_done(i):
-        def store(result):
-            row["results"][i] = result
-            row["missing"].discard(i)
-            return finish_when_complete()
-        return store
-
-    def finished(rows):
-        collected.rows[rank] = rows
-        return []
-
-    return [((2, rank), _method_sweep, task, then(swept))]
-
-
-def _run_by_priority(workers: int, tasks: list) -> None:
-    """Run tasks (priority, function, arguments, then) on `workers` processes, the lowest priority
-    first whenever a process is free; then(output) returns the tasks that output makes possible."""
-    queue, order = [], itertools.count()
-
-    def push(new):
-        for priority, function, arguments, then in new:
-            heapq.heappush(queue, (priority, next(order), function, arguments, then))
-
-    push(tasks)
-    context = multiprocessing.get_context("spawn")  # CasADi solvers are built inside each worker
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
-        running = {}
-        while queue or running:
-            while queue and len(running) < workers:
-                _, _, function, arguments, then = heapq.heappop(queue)
-                running[pool.submit(function, *arguments)] = then
-            finished, _ = concurrent.futures.wait(running, return_when=concurrent.futures.FIRST_COMPLETED)
-            for future in finished:
-                push(running.pop(future)(future.result()))
+    snakemake(*[f"results/bsb/MANIFEST.{mode}.sha256" for mode in MODES])
+    wall_s = time.perf_counter() - start
+    rows = pd.concat([pd.read_parquet(workdir / f"results/bsb/{mode}.parquet") for mode in MODES], ignore_index=True)
+    return {"rows": rows, "wall_s": wall_s, "build_s": np.nan}
 
 
 def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBProblem:
@@ -226,22 +127,16 @@ def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray,
     return order.merge(rounded, on=key, how="left", validate="one_to_one")[rows.columns]
 
 
-def run(config: dict, method: bool, stride: int, root: Path, workers: int, out: Path) -> dict:
-    """Both levels' rows of one run, its wall time and NLP build seconds; the baseline's wall time is
-    its build time plus its points' seconds (one process: the wall time, also when resumed)."""
-    start = time.perf_counter()
-    if method:
-        collected = _MethodRun()
-        _run_by_priority(workers, [task for rank, (mode, direction) in enumerate(SWEEPS)
-                                   for task in _method_tasks(config, stride, root, rank, mode, direction, collected)])
-        rows = pd.concat([collected.rows[rank] for rank in sorted(collected.rows)], ignore_index=True)
-        return {"rows": rows, "wall_s": time.perf_counter() - start, "build_s": collected.build_s}
+def baseline_run(config: dict, stride: int, root: Path, workers: int, out: Path) -> dict:
+    """The baseline's rows, wall time and NLP build seconds: its build time plus its points' seconds
+    (one process: the wall time, also when resumed)."""
     tasks = [(config, mode, direction, stride, root, out) for mode, direction in SWEEPS]
     if workers == 1:
         outputs = [_baseline_task(t) for t in tasks]
     else:
         context = multiprocessing.get_context("spawn")  # CasADi solvers are built inside each worker
-        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context) as pool:
+        with concurrent.futures.ProcessPoolExecutor(workers, mp_context=context, initializer=processes.die_with_parent,
+                                                    initargs=(os.getpid(),)) as pool:
             outputs = list(pool.map(_baseline_task, tasks))
     rows = pd.concat([o[0] for o in outputs], ignore_index=True)
     build_s = sum(o[1] for o in outputs)
@@ -254,7 +149,8 @@ def report(name: str, result: dict) -> str:
     sweep = [c for c in ("sweep_solve_s", "sweep_iterations") if c in rows]
     per_point = rows["solve_s"] + (rows["sweep_solve_s"] if sweep else 0.0)
     iterations = rows["iterations"].sum() + (rows["sweep_iterations"].sum() if sweep else 0)
-    return (f"{name:9s} wall {result['wall_s']:8.1f} s | NLP build {result['build_s']:6.1f} s | points {len(rows)} | "
+    build = "in the jobs" if np.isnan(result["build_s"]) else f"{result['build_s']:6.1f} s"
+    return (f"{name:9s} wall {result['wall_s']:8.1f} s | NLP build {build} | points {len(rows)} | "
             f"time per point median {per_point.median():6.2f} s, max {per_point.max():7.2f} s | "
             f"iterations {int(iterations)} | balanced {int((rows['status'] == 'balanced').sum())}")
 
@@ -320,7 +216,8 @@ def main(argv=None):
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
         workers = args.baseline_workers if name == "baseline" else RUNS[name]
-        result = run(config, name == "method", args.stride, root, workers, out)
+        result = (method_run(Path(args.config), args.stride, root, out, workers) if name == "method"
+                  else baseline_run(config, args.stride, root, workers, out))
         print(report(name, result), flush=True)
         save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
                                                       "build_s": result["build_s"], "config": config})

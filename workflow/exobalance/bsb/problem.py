@@ -14,7 +14,7 @@ maximize d * COM X velocity at t = 0 subject to
       (zero joint velocities and accelerations).
 Joint trajectories (and the trailing wrench) are clamped B-splines: their convex-hull property
 keeps q(t) within the joint limits between the collocation points too, and the constraints are
-imposed on a collocation grid denser than the knots (REFERENCE.md: node-only transcriptions
+imposed on a collocation grid denser than the knots (node-only transcriptions
 chatter). Torques and the leading foot's wrench come from the chain's inverse dynamics.
 """
 from __future__ import annotations
