@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-.PHONY: setup run smoke test verify bench clean
+.PHONY: setup run run-slurm smoke test verify bench clean
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,10 +16,14 @@ $(STAMP): requirements.lock pyproject.toml
 setup: $(STAMP)
 
 run: setup
-	$(BIN)/snakemake --configfile config/config.yaml --cores $(CORES)
+	$(BIN)/snakemake --profile profiles/local --configfile config/config.yaml --cores $(CORES)
+
+# The paper run on a SLURM cluster (set SBATCH_PARTITION / SBATCH_ACCOUNT first: docs/cluster.md)
+run-slurm: setup
+	$(BIN)/snakemake --profile profiles/slurm --configfile config/config.yaml
 
 smoke: setup
-	$(BIN)/snakemake --configfile config/smoke.yaml --cores $(CORES)
+	$(BIN)/snakemake --profile profiles/local --configfile config/smoke.yaml --cores $(CORES)
 
 test: setup
 	$(BIN)/pytest

@@ -112,6 +112,7 @@ def test_smoke_run_writes_every_output(smoke_run):
         for out in outputs:
             assert (smoke_run / out).is_file(), out
     for extra in ("results/model/mina_v2_equivalent.urdf", "results/compare/paper_vs_ours.md",
+                  "results/compare/key_results.md", "results/page/results.md",
                   *(f"results/figures/{fig}.{ext}" for fig in FIGURES for ext in ("pdf", "png"))):
         assert (smoke_run / extra).stat().st_size > 0
     assert planned_jobs(smoke_run) == set()
@@ -265,8 +266,11 @@ SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
 
 
 def compare_if_upstream(stages: set) -> set:
-    """compare reads the model, actuator, workspace, gait and actuator_designs outputs (not the BSB ones)."""
-    return {"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} else set()
+    """compare reads the model, actuator, workspace, gait and actuator_designs outputs (not the BSB
+    ones); results_page the comparisons, the BSB summary and study, the gait checks, the shaping tables."""
+    stages = stages | ({"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} else set())
+    page_inputs = {"compare", "bsb_summary", "bsb_convergence", "shaping_tables", GAIT}
+    return stages | ({"results_page"} if stages & page_inputs else set())
 
 
 @pytest.mark.parametrize("path, edit, expected", [
@@ -281,19 +285,21 @@ def compare_if_upstream(stages: set) -> set:
     ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"),
      {WORKSPACE, GAIT} | BSB),
     ("config/smoke.yaml", lambda t: t.replace("check_points_per_interval: 20", "check_points_per_interval: 21"), BSB),
-    ("config/smoke.yaml", lambda t: t.replace("{horizon_s: 2.0, intervals: 6, points_per_interval: 6",
-                                              "{horizon_s: 2.0, intervals: 6, points_per_interval: 5"), CONVERGENCE),
+    ("config/smoke.yaml", lambda t: t.replace("- {horizon_s: 2.0, intervals: 6, points_per_interval: 6",
+                                              "- {horizon_s: 2.0, intervals: 6, points_per_interval: 5"), CONVERGENCE),
+    ("config/smoke.yaml", lambda t: t.replace("sweep_mesh: {horizon_s: 2.0, intervals: 6, points_per_interval: 6",
+                                              "sweep_mesh: {horizon_s: 2.0, intervals: 6, points_per_interval: 5"), BSB),
     ("config/smoke.yaml", lambda t: t.replace("  refine:\n", "  refine:\n    max_wall_time_s: 100\n"), REFINED),
-    ("workflow/exobalance/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
-    ("workflow/exobalance/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
-    ("workflow/exobalance/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
-    ("workflow/exobalance/bsb_summary.py", lambda t: t + "\n# edited\n", SUMMARY),
-    ("workflow/exobalance/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
-    ("workflow/exobalance/provenance.py", lambda t: t + "\n# edited\n",
+    ("workflow/exobalance/mina/actuator.py", lambda t: t + "\n# edited\n", {ACTUATOR} | BSB),
+    ("workflow/exobalance/mina/chain.py", lambda t: t + "\n# edited\n", {MODEL, WORKSPACE, GAIT} | BSB),
+    ("workflow/exobalance/mina/gait.py", lambda t: t + "\n# edited\n", {GAIT} | SUMMARY),
+    ("workflow/exobalance/bsb/summary.py", lambda t: t + "\n# edited\n", SUMMARY),
+    ("workflow/exobalance/core/compare.py", lambda t: t + "\n# edited\n", {"compare"} | SUMMARY),  # its table format
+    ("workflow/exobalance/core/provenance.py", lambda t: t + "\n# edited\n",
      {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} | BSB | SHAPING),
     ("config/tables/energy_shaping/table2_human_impedance.csv", _bump_first_number("stiffness_Nm_per_rad"), SHAPING),
     ("config/smoke.yaml", lambda t: t.replace("seed_steps: 2", "seed_steps: 3"), SHAPING),
-    ("workflow/exobalance/shaping_tables.py", lambda t: t + "\n# edited\n", {"shaping_tables"}),
+    ("workflow/exobalance/shaping/tables.py", lambda t: t + "\n# edited\n", {"shaping_tables"}),
     ("config/tables/energy_shaping/table5_pe_shaping_model.csv", _bump_first_number("thigh_mass_kg"), {"pe_shaping"}),
     ("config/tables/energy_shaping/actuator_generations.csv", _bump_first_number("motor_peak_torque_Nm"), {DESIGNS}),
 ])
@@ -311,7 +317,8 @@ def config_file(tmp_path, text: str) -> Path:
 
 def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
     override = config_file(tmp_path, "physics:\n  gravity_mps2: 9.81\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "all"} | BSB
+    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "results_page",
+                                                           "all"} | BSB
 
 
 def test_a_bad_table_stops_before_any_job(smoke_run, tmp_path):
@@ -339,7 +346,7 @@ def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
 def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
     """gait.source: measured reads the example trajectories and writes the same tables."""
     override = config_file(tmp_path, "gait:\n  source: measured\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "all"} | SUMMARY
+    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "results_page", "all"} | SUMMARY
     workdir = copy_repo(tmp_path / "repo")
     shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
     snakemake(workdir, "results/gait/checks.parquet", "--touch")  # the copied workspace counts as up to date
@@ -403,3 +410,127 @@ def test_measured_gear_ratio_data_changes_downstream_results(tmp_path):
     knee = limits[(limits.dh_joint == 3) & (limits.theta_rad == 0)].iloc[0]
     assert knee.gear_ratio == pytest.approx(45.0, abs=1e-3)  # theta_3 = 0 is theta_A = 0
     assert str(measured) in provenance.read_provenance(workdir / "results/actuator/gear_ratio_fit.parquet")["inputs"]
+
+
+def test_the_bench_runs_the_pipelines_own_bsb_stages_on_a_reduced_grid(smoke_run, tmp_path):
+    """make bench's method run: the pipeline's BSB stages by Snakemake in a folder of their own, on
+    every third grid point (bsb.grid_stride 3: one point per row here), from a copy of the smoke
+    run's workspace stage (not run again); its rows are those stages' refined tables."""
+    from snakemake.utils import update_config
+
+    from exobalance.bsb import bench
+    config = yaml.safe_load((smoke_run / "config/config.yaml").read_text())
+    update_config(config, SMOKE)
+    full = tmp_path / "smoke_full.yaml"
+    full.write_text(yaml.safe_dump(config))
+    result = bench.method_run(full, 3, smoke_run, tmp_path / "bench", 2)
+    rows, run = result["rows"], tmp_path / "bench" / "method_run"
+    assert result["wall_s"] > 0 and len(rows) == 4 and set(rows["com_x_m"].round(9)) == {-0.05}
+    assert set(rows["status"]) <= {"balanced", "no_balanced_state", "solver_failure"}
+    assert (rows.loc[rows["status"] == "balanced", "max_violation"] <= 1.0).all()
+    for mode in ("single", "double"):
+        assert provenance.read_provenance(run / f"results/bsb/{mode}.parquet")["stage"] == "bsb_table"
+        assert (run / f"results/workspace/{mode}_grid.parquet").read_bytes() == \
+            (smoke_run / f"results/workspace/{mode}_grid.parquet").read_bytes()
+    assert not (run / "logs" / "workspace_single.log").exists()  # the copied workspace was not run again
+
+
+def test_a_stopped_job_leaves_none_of_its_worker_processes(tmp_path):
+    """Interrupting a run during shaping_gaits as an operator or a scheduler does (SIGINT to
+    Snakemake, SIGTERM to the running job) ends the job's worker pool too: no process of the job
+    is left running."""
+    import psutil
+    workdir = copy_repo(tmp_path / "repo")
+    run = subprocess.Popen([SNAKEMAKE, "--cores", "2", "results/shaping/gaits.parquet", "--configfile",
+                            "config/smoke.yaml"], cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                           start_new_session=True)
+    try:
+        job, workers = None, []
+        deadline = time.time() + 300
+        while time.time() < deadline and len(workers) < 2:
+            time.sleep(0.5)
+            for process in psutil.Process(run.pid).children(recursive=True):
+                try:
+                    if "shaping_gaits" in " ".join(process.cmdline()) and "shaping_gaits" not in " ".join(
+                            process.parent().cmdline()):
+                        job, workers = process, process.children()
+                except psutil.NoSuchProcess:
+                    continue
+        assert job is not None and len(workers) >= 2, "the job's worker pool did not start"
+        run.send_signal(signal.SIGINT)
+        job.terminate()
+        gone, alive = psutil.wait_procs([job, *workers], timeout=30)
+        assert not alive, [p.pid for p in alive]
+        run.wait(timeout=60)
+    finally:
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGKILL)
+            run.wait()
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A one-node SLURM cluster on localhost (tests/slurm_cluster.py), stopped by its pids at the end."""
+    import slurm_cluster
+    reason = slurm_cluster.unavailable()
+    if reason:
+        pytest.skip(reason)
+    running = slurm_cluster.Cluster(tmp_path_factory.mktemp("slurm"))
+    running.start()
+    yield running
+    running.stop()
+    assert all(process.poll() is not None for process in running.processes.values())
+
+
+def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> subprocess.CompletedProcess:
+    """snakemake through the SLURM executor with the project's profile on the smoke config (job
+    states from squeue: the test cluster has no accounting database)."""
+    cmd = [SNAKEMAKE, *args, "--profile", "profiles/slurm", "--slurm-status-command", "squeue",
+           "--seconds-between-status-checks", "2", "--slurm-init-seconds-before-status-checks", "1",
+           "--configfile", "config/smoke.yaml"]
+    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout, env=cluster.env)
+
+
+def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
+    """snakemake --profile profiles/slurm on a real (one-node) cluster: every job is a SLURM job
+    (its job id in its log), the results equal the local smoke run's (every table but its wall
+    times, every figure byte for byte), verify passes; then a job cancelled with scancel while it
+    runs is reported as failed, and the rerun completes with nothing lost."""
+    workdir = copy_repo(tmp_path / "repo")
+    done = slurm_snakemake(cluster, workdir)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    logs = workdir / ".snakemake" / "slurm_logs"
+    for rule in STAGE_OUTPUTS:
+        job_logs = list((logs / f"rule_{rule}").rglob("*.log"))
+        assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
+    differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
+    assert differences == []
+    assert snakemake(workdir, "verify", configs=[]).returncode == 0
+
+    # cancel a running job: shaping_gaits (tens of seconds), made to run again
+    run = subprocess.Popen([SNAKEMAKE, "--forcerun", "shaping_gaits", "--profile", "profiles/slurm",
+                            "--slurm-status-command", "squeue", "--seconds-between-status-checks", "2",
+                            "--slurm-init-seconds-before-status-checks", "1", "--configfile", "config/smoke.yaml",
+                            "--keep-going", "--retries", "0"], cwd=workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           env=cluster.env, start_new_session=True)
+    try:
+        deadline, cancelled = time.time() + 600, None
+        before = {job for job, _, _ in cluster.jobs()}
+        while time.time() < deadline and cancelled is None:
+            time.sleep(1)
+            running = [job for job, _, state in cluster.jobs() if state == "RUNNING" and job not in before]
+            if running:
+                cancelled = running[0]
+                subprocess.run(["scancel", cancelled], check=True, env=cluster.env)
+        assert cancelled is not None, "no job started"
+        output, _ = run.communicate(timeout=900)
+    finally:
+        if run.poll() is None:
+            os.killpg(run.pid, signal.SIGINT)
+            run.wait(timeout=60)
+    assert run.returncode != 0 and "Error in rule shaping_gaits" in output, output[-3000:]
+    again = slurm_snakemake(cluster, workdir)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    assert snakemake(workdir, "verify").returncode == 0
+    differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
+    assert differences == []

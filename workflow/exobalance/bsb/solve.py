@@ -3,16 +3,15 @@ at a hard time limit, each solution checked independently, the best checked one 
 """
 from __future__ import annotations
 
-import ctypes
 import multiprocessing
 import os
-import signal
 import time
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from exobalance.bsb.check import check
+from exobalance.core.processes import die_with_parent
 from exobalance.bsb.starts import Start, record
 
 if TYPE_CHECKING:  # (problem imports this module)
@@ -27,18 +26,8 @@ def hard_time_limit(max_wall_time_s: float) -> float:
     return 2.0 * max_wall_time_s + 10.0
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """Linux: this process is killed when its parent dies (an interrupted run leaves no solve running)."""
-    try:
-        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
-    except (AttributeError, OSError):  # not Linux: the child ends at its hard time limit instead
-        return
-    if os.getppid() != parent_pid:  # the parent died before prctl
-        os._exit(1)
-
-
 def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> None:
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     try:
         result = problem.solve(*args)
         result["multipliers"] = tuple(np.asarray(m).ravel() for m in result["multipliers"])

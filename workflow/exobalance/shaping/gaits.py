@@ -9,12 +9,14 @@ stability (all inside the unit circle); one is ~0 because P maps onto the heel-s
 from __future__ import annotations
 
 import logging
+import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
+from exobalance.core.processes import die_with_parent
 from exobalance.shaping.biped import N_Q, Biped, BipedParameters, Impedance
 from exobalance.shaping.control import Shaping
 from exobalance.shaping.walking import (
@@ -71,8 +73,9 @@ def poincare(walker: Walker, z: np.ndarray, record: bool = False) -> StepResult:
 _WORKER: Walker | None = None
 
 
-def _init_worker(make_walker):
+def _init_worker(make_walker, parent_pid: int):
     global _WORKER
+    die_with_parent(parent_pid)  # a stopped job leaves no worker running
     _WORKER = make_walker()
 
 
@@ -107,7 +110,7 @@ class FixedPointSolver:
         straight path from seed_shaping to shaping (natural-parameter continuation)."""
         z = np.array(seed, dtype=float)
         pool = ProcessPoolExecutor(self.workers, initializer=_init_worker,
-                                   initargs=(self.make_walker,)) if self.workers > 1 else None
+                                   initargs=(self.make_walker, os.getpid())) if self.workers > 1 else None
         try:
             for _ in range(self.options.seed_steps if settle else 0):
                 z = self._map(z, seed_shaping)

@@ -1,0 +1,3 @@
+# This machine's settings (what `make run` uses): snakemake --profile profiles/local
+cores: 2
+show-failed-logs: true

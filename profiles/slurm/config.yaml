@@ -1,0 +1,30 @@
+# The pipeline on a SLURM cluster, through Snakemake's SLURM executor plugin:
+#   snakemake --profile profiles/slurm --configfile config/config.yaml      (or: make run-slurm)
+# Partition, account and QoS are the cluster's: set them with SLURM's own variables before the run,
+#   export SBATCH_PARTITION=... SBATCH_ACCOUNT=... SBATCH_QOS=...
+# (sbatch reads them; the profile names none, and without an account the plugin tries to guess
+# one, then goes on). Per-rule threads, memory and time limits below are the paper run's measured
+# peaks (logs/*.benchmark.tsv) with margin: see docs/cluster.md.
+executor: slurm
+jobs: 100                     # jobs queued at once; the paper run has at most 30 that can run together
+latency-wait: 60              # seconds for a job's outputs to appear on a shared file system
+retries: 2                    # a job that died with its node is submitted again
+rerun-incomplete: true
+keep-going: true              # one failed job does not stop the others
+show-failed-logs: true
+slurm-keep-successful-logs: true
+default-resources:
+  mem_mb: 2000
+  runtime: 30                 # minutes
+set-threads:
+  shaping_gaits: 2
+set-resources:
+  model: {mem_mb: 1000, runtime: 10}
+  actuator: {mem_mb: 1000, runtime: 10}
+  workspace: {mem_mb: 2000, runtime: 30}
+  gait: {mem_mb: 1000, runtime: 10}
+  bsb: {mem_mb: 2000, runtime: 60}
+  bsb_refine_points: {mem_mb: 2000, runtime: 60}
+  bsb_refine: {mem_mb: 2000, runtime: 120}
+  bsb_convergence_point: {mem_mb: 2000, runtime: 120}
+  shaping_gaits: {mem_mb: 2000, runtime: 60}
