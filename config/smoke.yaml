@@ -11,6 +11,7 @@ gait:
 bsb:
   sweep_mesh: {horizon_s: 2.0, intervals: 6, points_per_interval: 6, grading: 2.5}
   check_points_per_interval: 20
+  max_wall_time_s: 300  # the iteration limit bounds these small solves; a busy machine must not fail them
   x_window_m: [-0.05, 0.05]
   refine:
     single: {horizon_s: 2.0, intervals: 8, points_per_interval: 6, grading: 2.5}

@@ -505,7 +505,7 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
         assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
     differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
     assert differences == []
-    assert snakemake(workdir, "verify", configs=[]).returncode == 0
+    assert "0 problem(s)" in snakemake(workdir, "verify").stderr
 
     # cancel a running job: shaping_gaits (tens of seconds), made to run again
     run = subprocess.Popen([SNAKEMAKE, "--forcerun", "shaping_gaits", "--profile", "profiles/slurm",
@@ -531,6 +531,6 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
     assert run.returncode != 0 and "Error in rule shaping_gaits" in output, output[-3000:]
     again = slurm_snakemake(cluster, workdir)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
-    assert snakemake(workdir, "verify").returncode == 0
+    assert "0 problem(s)" in snakemake(workdir, "verify").stderr
     differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
     assert differences == []

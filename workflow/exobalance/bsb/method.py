@@ -5,10 +5,10 @@
    multipliers), then right to left from the right neighbour's; the better checked result wins
    (`sweep_row`). An optimum that fails the independent check is solved once more from itself with
    larger margins (start 'retry', in `solve.solve_point`).
-2. Refinement (stages bsb_refine_points and bsb_refine), on the mode's converged mesh.
-Second level of the BSB method: the sweep's solutions re-solved on the mode's converged mesh.
+2. Refinement (stages bsb_refine_points and bsb_refine): the sweep's solutions re-solved on the
+   mode's converged mesh (`refine_points`, then `continue_row`).
 
-The continuation sweeps (stage bsb) search each point's optimum on a coarse mesh, where a solve is
+Why two levels: the continuation sweeps search each point's optimum on a coarse mesh, where a solve is
 cheap; the convergence study shows that mesh's v_extreme 2-18 % below the converged one (the
 coarse spline space cannot express the fastest recoveries). Each point the sweep balanced is
 therefore solved twice more on the converged mesh, and the better checked solution kept: from its
