@@ -138,3 +138,18 @@ def test_start_summary_counts_work_and_what_only_that_start_found():
     backward = summary.loc[("backward", "sweep")]
     assert (backward["best_points"], backward["sole_best_points"]) == (1, 1)
     assert backward["largest_loss_mps"] == pytest.approx(0.1)
+
+
+def test_the_results_page_shows_a_smaller_boundary_as_a_negative_change_in_both_directions():
+    """The study's change is that of d * v_extreme: a backward value less negative than the reported
+    one (a smaller boundary) shows as negative, like a forward value below the reported one."""
+    from exobalance.core import results_page
+    rows = []
+    for direction, reported, coarse in (("forward", 0.50, 0.40), ("backward", -0.25, -0.20)):
+        for mesh, v, is_reported in (("coarse", coarse, False), ("fine", reported, True)):
+            rows.append({"mode": "single", "direction": direction, "com_x_m": 0.0, "mesh": mesh, "status": "balanced",
+                         "v_extreme_mps": v, "reported_mesh": is_reported,
+                         "relative_change_to_reported": (v - reported) / abs(reported)})
+    table = results_page.convergence(pd.DataFrame(rows)).set_index("mesh")
+    assert table.loc["coarse", "single X = 0.00 m forward"] == "0.400 (-20.0 %)"
+    assert table.loc["coarse", "single X = 0.00 m backward"] == "-0.200 (-20.0 %)"

@@ -46,8 +46,8 @@ def gait_inside(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def convergence(table: pd.DataFrame) -> pd.DataFrame:
-    """The discretization study: one row per mesh, one column per study point, v_extreme and its
-    change against the reported mesh (bold)."""
+    """The discretization study: one row per mesh, one column per study point, v_extreme and the
+    change of d * v_extreme against the reported mesh (bold): negative where the boundary is smaller."""
     points = table[["mode", "direction", "com_x_m"]].drop_duplicates()
     out = pd.DataFrame({"mesh": list(dict.fromkeys(table["mesh"]))})
     for p in points.itertuples(index=False):
@@ -59,7 +59,8 @@ def convergence(table: pd.DataFrame) -> pd.DataFrame:
             elif r.reported_mesh:
                 cells[r.mesh] = f"**{r.v_extreme_mps:.3f}** (reported)"
             else:
-                cells[r.mesh] = f"{r.v_extreme_mps:.3f} ({100 * r.relative_change_to_reported:+.1f} %)"
+                sign = 1.0 if r.direction == "forward" else -1.0
+                cells[r.mesh] = f"{r.v_extreme_mps:.3f} ({100 * sign * r.relative_change_to_reported:+.1f} %)"
         out[f"{p.mode} X = {p.com_x_m:.2f} m {p.direction}"] = [cells.get(m, "not solved") for m in out["mesh"]]
     return out
 
@@ -83,8 +84,9 @@ def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
         "Outcomes per contact mode (`results/bsb/summary.parquet`):\n\n" + _markdown(bsb_outcomes(tables["summary"])),
         "The gait's COM states against the BSB of each phase (`results/bsb/gait_inside.parquet`, Figure 12):\n\n"
         + _markdown(gait_inside(tables["gait_inside"])),
-        "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and its "
-        "change against the mode's reported mesh.\n\n" + _markdown(convergence(tables["convergence"])),
+        "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and the "
+        "change of d x v_extreme against the mode's reported mesh (d = +1 forward, -1 backward: negative where "
+        "the boundary is smaller).\n\n" + _markdown(convergence(tables["convergence"])),
         "## Reference gait\n\n`results/gait/checks.parquet`:\n\n" + _markdown(gait_checks(tables["gait_checks"])),
         "## Paper 002: Tables 3 and 4\n\nFrom `results/shaping/table3.parquet` and `table4.parquet`.\n\n"
         + texts["shaping"].strip(),
