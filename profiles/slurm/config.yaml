@@ -13,18 +13,18 @@ rerun-incomplete: true
 keep-going: true              # one failed job does not stop the others
 show-failed-logs: true
 slurm-keep-successful-logs: true
-default-resources:
-  mem_mb: 2000
-  runtime: 30                 # minutes
+default-resources:             # every other rule takes seconds
+  mem_mb: 1000
+  runtime: 15                 # minutes
 set-threads:
   shaping_gaits: 2
-set-resources:
+set-resources:                # measured peaks: at least resident memory x 1.7, longest job x 2.5 (docs/cluster.md)
   model: {mem_mb: 1000, runtime: 10}
   actuator: {mem_mb: 1000, runtime: 10}
-  workspace: {mem_mb: 2000, runtime: 30}
+  workspace: {mem_mb: 1500, runtime: 15}
   gait: {mem_mb: 1000, runtime: 10}
-  bsb: {mem_mb: 2000, runtime: 60}
-  bsb_refine_points: {mem_mb: 2000, runtime: 60}
-  bsb_refine: {mem_mb: 2000, runtime: 120}
-  bsb_convergence_point: {mem_mb: 2000, runtime: 120}
-  shaping_gaits: {mem_mb: 2000, runtime: 60}
+  bsb: {mem_mb: 1000, runtime: 45}
+  bsb_refine_points: {mem_mb: 1000, runtime: 60}
+  bsb_refine: {mem_mb: 1000, runtime: 60}
+  bsb_convergence_point: {mem_mb: 1500, runtime: 30}
+  shaping_gaits: {mem_mb: 1000, runtime: 15}
