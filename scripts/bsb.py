@@ -11,8 +11,7 @@ def main(smk):
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
     problem = setup.problem(mode, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]))
-    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"],
-                                   config["bsb"]["grid_stride"])
+    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # one continuation sweep per grid row
         row = points[:, 1] == y

@@ -13,7 +13,7 @@ def main(smk):
     point = study["points"][int(smk.wildcards.point)]
     mode = point["mode"]
     setup = bsb.Setup.from_config(tables, config)
-    grids = {mode: bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"])}
+    grids = {mode: bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"], stride=1)}
     meshes = {mode: [bsb.Mesh.from_config(m)
                      for m in study["meshes"] if mode in m.get("modes", ["single", "double"])]}
     reported = {mode: bsb.Mesh.from_config(config["bsb"]["refine"][mode])}

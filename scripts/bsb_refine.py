@@ -14,8 +14,7 @@ def main(smk):
     setup = bsb.Setup.from_config(tables, config)
     nlps = bsb.refine_problems(setup, config["bsb"], mode)
     problem = nlps.near
-    points, _ = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"],
-                                   config["bsb"]["grid_stride"])
+    points, _ = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     sweep_rows = pd.read_parquet(smk.input.results)
     first_step = pd.concat([pd.read_parquet(path) for path in smk.input.first_step], ignore_index=True)
     first_starts = pd.concat([pd.read_parquet(path) for path in smk.input.first_step_starts], ignore_index=True)

@@ -12,8 +12,7 @@ def main(smk):
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
     nlps = bsb.refine_problems(setup, config["bsb"], mode)
-    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"]["x_window_m"],
-                                   config["bsb"]["grid_stride"])
+    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     indices = bsb.part_indices(points, pd.read_parquet(smk.input.results), config["bsb"]["refine"]["parts"],
                                       int(smk.wildcards.part))
     results = bsb.refine_points(setup, nlps, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]), points, reach, direction,

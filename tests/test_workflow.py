@@ -482,13 +482,17 @@ def cluster(tmp_path_factory):
     assert all(process.poll() is not None for process in running.processes.values())
 
 
-def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> subprocess.CompletedProcess:
+def slurm_command(*args) -> list[str]:
     """snakemake through the SLURM executor with the project's profile on the smoke config (job
     states from squeue: the test cluster has no accounting database)."""
-    cmd = [SNAKEMAKE, *args, "--profile", "profiles/slurm", "--slurm-status-command", "squeue",
-           "--seconds-between-status-checks", "2", "--slurm-init-seconds-before-status-checks", "1",
-           "--configfile", "config/smoke.yaml"]
-    return subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout, env=cluster.env)
+    return [SNAKEMAKE, *args, "--profile", "profiles/slurm", "--slurm-status-command", "squeue",
+            "--seconds-between-status-checks", "2", "--slurm-init-seconds-before-status-checks", "1",
+            "--configfile", "config/smoke.yaml"]
+
+
+def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> subprocess.CompletedProcess:
+    return subprocess.run(slurm_command(*args), cwd=workdir, capture_output=True, text=True, timeout=timeout,
+                          env=cluster.env)
 
 
 def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
@@ -508,11 +512,9 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
 
     # cancel a running job: shaping_gaits (tens of seconds), made to run again
-    run = subprocess.Popen([SNAKEMAKE, "--forcerun", "shaping_gaits", "--profile", "profiles/slurm",
-                            "--slurm-status-command", "squeue", "--seconds-between-status-checks", "2",
-                            "--slurm-init-seconds-before-status-checks", "1", "--configfile", "config/smoke.yaml",
-                            "--keep-going", "--retries", "0"], cwd=workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                           env=cluster.env, start_new_session=True)
+    run = subprocess.Popen(slurm_command("--forcerun", "shaping_gaits", "--keep-going", "--retries", "0"), cwd=workdir,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=cluster.env,
+                           start_new_session=True)
     try:
         deadline, cancelled = time.time() + 600, None
         before = {job for job, _, _ in cluster.jobs()}

@@ -43,7 +43,7 @@ from exobalance.core import processes, provenance, tables
 
 RUNS = {"method": 2, "baseline": 1}  # run name: cores (method: Snakemake's) or worker processes (baseline)
 MODES = ("single", "double")
-SWEEPS = [(mode, direction) for mode in ("single", "double") for direction in ("forward", "backward")]
+SWEEPS = [(mode, direction) for mode in MODES for direction in ("forward", "backward")]
 
 
 def _baseline_task(task) -> tuple[pd.DataFrame, float]:
@@ -61,7 +61,7 @@ def _grid_setup(config: dict, mode: str, stride: int, root: Path):
     """(bsb.Setup, grid points, reaching configurations) of a mode's paper grid (every stride-th point)."""
     loaded = {name: tables.load_table(root / path, name) for name, path in config["tables"].items()}
     grid = pd.read_parquet(root / f"results/workspace/{mode}_grid.parquet")
-    points, reach = bsb.grid_points(grid, config["bsb"]["x_window_m"], stride)
+    points, reach = bsb.grid_points(grid, config["bsb"], stride)
     return bsb.Setup.from_config(loaded, config), points, reach
 
 

@@ -59,10 +59,11 @@ class Setup:
 
 
 
-def grid_points(grid: pd.DataFrame, x_window, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """(COM points, reaching configurations) of the workspace grid's BSB points inside x_window,
-    by row and X; with stride K every K-th point of each row from its first (a reduced grid)."""
-    sel = grid[grid["bsb"] & grid["in_workspace"] & grid["com_x_m"].between(*x_window)]
+def grid_points(grid: pd.DataFrame, bsb: dict, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(COM points, reaching configurations) of the workspace grid's BSB points inside bsb.x_window_m,
+    by row and X; every K-th point of each row from its first, K = stride or bsb.grid_stride."""
+    stride = stride or bsb["grid_stride"]
+    sel = grid[grid["bsb"] & grid["in_workspace"] & grid["com_x_m"].between(*bsb["x_window_m"])]
     sel = sel.sort_values(["com_y_m", "com_x_m"])
     sel = sel[sel.groupby("com_y_m").cumcount() % stride == 0]
     return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
