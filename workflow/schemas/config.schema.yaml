@@ -396,6 +396,28 @@ properties:
           with every inequality this many check tolerances inside its limit (start "retry"); 0 disables the retry.'
         unit: check tolerances
         default: 3.0
+      linear_solver:
+        type: string
+        enum: [condensed, mumps, ma27, ma57, ma77, ma86, ma97]
+        description: 'IPOPT''s linear solver for the BSB NLPs: condensed (the project''s condensed KKT solver,
+          docs/method.md), mumps (IPOPT''s own; the benchmark''s baseline), or an HSL solver from the library
+          bsb.hsllib (HSL is licensed: not installed by the project).'
+        unit: '-'
+        default: mumps
+      hsllib:
+        type: [string, "null"]
+        description: Path of the HSL shared library (libhsl.so) for an HSL linear_solver; unused otherwise.
+        unit: '-'
+        default: null
+      condensed_threshold:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        description: 'The condensed solver eliminates an inequality row onto the control points when its
+          effective diagonal (after its slack) is below -condensed_threshold; the nearly active rows above it stay
+          in the factorised band, where their large barrier weights cannot swamp the Hessian.'
+        unit: '-'
+        default: 1.0e-5
       check_points_per_interval:
         type: integer
         minimum: 2

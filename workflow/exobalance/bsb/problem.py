@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from exobalance.bsb.linear_solver import LinearSolver, time_order
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.solve import hard_time_limit
 from exobalance.core import codegen
@@ -103,7 +104,8 @@ class BSBProblem:
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
-                 margins=None, assembly: str = "compiled", retry_margins=None):
+                 margins=None, assembly: str = "compiled", retry_margins=None,
+                 linear_solver: LinearSolver | None = None):
         if assembly not in self.ASSEMBLIES:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
@@ -131,6 +133,9 @@ class BSBProblem:
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
         self.hard_time_limit = hard_time_limit(float(options.get("ipopt.max_wall_time", np.inf)))
+        self.linear_solver = linear_solver or LinearSolver()
+        self.variable_order = time_order(n, self.n_u + self.n_wrench)
+        options.update(self.linear_solver.ipopt_options())
         nlp, derivatives = self._assemble(assembly)
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
@@ -293,6 +298,7 @@ class BSBProblem:
         if multipliers is not None:
             solver = self.warm_solver
             args.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
+        self.linear_solver.before_solve(self.variable_order)
         sol = solver(**args)
         stats = solver.stats()
         return {"x": np.asarray(sol["x"]).ravel(), "multipliers": (sol["lam_x"], sol["lam_g"]),

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.check import Tolerances
+from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.problem import BSBProblem, ContactLimits, Margins
 from exobalance.mina import actuator, model, pinocchio_model
@@ -32,6 +33,7 @@ class Setup:
     ipopt_options: dict
     margins: Margins
     retry_margins: Margins | None  # None: no retry
+    linear_solver: LinearSolver
 
     @classmethod
     def from_config(cls, tables: dict, config: dict) -> "Setup":
@@ -50,12 +52,16 @@ class Setup:
         return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model, tolerances,
                    bsb["check_points_per_interval"],
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
-                   Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None)
+                   Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None,
+                   LinearSolver.from_config(bsb))
 
-    def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", **ipopt_options) -> BSBProblem:
+    def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", linear_solver: LinearSolver | None = None,
+                **ipopt_options) -> BSBProblem:
+        """The NLP of `mode` on `mesh`, with the config's linear solver unless `linear_solver` is given."""
         contact = ContactKinematics(self.chain, self.geometry, mode)
         return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
-                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins)
+                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins,
+                          linear_solver or self.linear_solver)
 
 
 
