@@ -80,7 +80,7 @@ bsb:
     rate: 0.001
   max_iterations: 300
   max_wall_time_s: 30
-  linear_solver: mumps
+  linear_solver: condensed
   hsllib: null
   condensed_threshold: 1.0e-5
   x_window_m:

@@ -403,7 +403,7 @@ properties:
           docs/method.md), mumps (IPOPT''s own; the benchmark''s baseline), or an HSL solver from the library
           bsb.hsllib (HSL is licensed: not installed by the project).'
         unit: '-'
-        default: mumps
+        default: condensed
       hsllib:
         type: [string, "null"]
         description: Path of the HSL shared library (libhsl.so) for an HSL linear_solver; unused otherwise.
