@@ -81,7 +81,7 @@ bsb:
   max_iterations: 300
   max_wall_time_s: 30
   linear_solver: condensed
-  hsllib: null
+  hsllib: ""
   condensed_threshold: 1.0e-5
   x_window_m:
   - -10.0

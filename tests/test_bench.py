@@ -33,9 +33,35 @@ def test_the_envelope_comparison_flags_smaller_and_lost_points_in_the_directions
     assert table["method_worse"].to_dict() == {("forward", 0.0): False, ("forward", 0.02): True,
                                                ("backward", 0.0): False, ("backward", 0.02): True,
                                                ("backward", 0.04): False}
+    assert table["beyond_tolerance"].to_dict() == table["method_worse"].to_dict()  # 12.5 % smaller, and lost
     text = bench.summary(table.reset_index())
     assert "0.0500 m/s over 3 points" in text
-    assert "smaller at 1 points, not balanced where the baseline is at 1 points" in text
+    assert "smaller at 1 points (1 by over 0.5%), not balanced where the baseline is at 1 points" in text
+
+
+def test_a_difference_within_the_tolerance_is_smaller_but_not_beyond_it():
+    reference = _rows([("forward", 0.0, "balanced", 0.500), ("backward", 0.0, "balanced", -0.400)])
+    method = _rows([("forward", 0.0, "balanced", 0.499), ("backward", 0.0, "balanced", -0.397)])
+    table = bench.compare(reference, method, "reference").set_index("direction")
+    assert table["method_worse"].all()
+    assert table["beyond_tolerance"].to_dict() == {"forward": False, "backward": True}  # 0.2 % and 0.75 %
+    assert "status_reference" in table
+
+
+def test_the_reference_run_is_the_method_with_mumps(monkeypatch):
+    calls = []
+    monkeypatch.setattr(bench, "method_run", lambda *args: calls.append(args) or {})
+    args = type("Args", (), {"config": "config/config.yaml", "stride": 2, "baseline_workers": 1})()
+    for name in ("method", "reference"):
+        bench.run(name, {}, args, None, None)
+    assert [c[5:] for c in calls] == [("method", {}), ("reference", {"linear_solver": "mumps"})]
+
+
+def test_balanced_ranges_span_the_balanced_points_of_each_row():
+    rows = _rows([("forward", -0.1, "solver_failure", np.nan), ("forward", 0.0, "balanced", 0.5),
+                  ("forward", 0.1, "balanced", 0.3), ("forward", 0.2, "no_balanced_state", np.nan)])
+    ranges = bench.balanced_ranges(rows).iloc[0]
+    assert (ranges["x_min_m"], ranges["x_max_m"], ranges["balanced"]) == (0.0, 0.1, 2)
 
 
 def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afresh(paper_tables, planar_chain,

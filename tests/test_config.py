@@ -82,6 +82,19 @@ def test_a_moved_mesh_key_names_its_new_place(tmp_path):
     assert "set bsb.sweep_mesh.intervals" in done.stderr + done.stdout
 
 
+def test_an_hsl_solver_without_its_library_stops_the_run_naming_the_key(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+    config = tmp_path / "hsl.yaml"
+    config.write_text(f"bsb:\n  linear_solver: ma57\n  hsllib: {tmp_path / 'missing' / 'libhsl.so'}\n")
+    snakemake = str(Path(sys.executable).parent / "snakemake")
+    done = subprocess.run([snakemake, "-n", "--cores", "1", "--configfile", str(config)], cwd=REPO,
+                          capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "bsb.hsllib" in done.stderr + done.stdout and "is not a file" in done.stderr + done.stdout
+
+
 def test_config_readme_is_the_schema():
     """config/README.md is generated from the schema; regenerate it after editing the schema."""
     from exobalance.core import config_docs

@@ -425,7 +425,7 @@ def test_the_bench_runs_the_pipelines_own_bsb_stages_on_a_reduced_grid(smoke_run
     full.write_text(yaml.safe_dump(config))
     result = bench.method_run(full, 3, smoke_run, tmp_path / "bench", 2)
     rows, run = result["rows"], tmp_path / "bench" / "method_run"
-    assert result["wall_s"] > 0 and len(rows) == 4 and set(rows["com_x_m"].round(9)) == {-0.05}
+    assert result["wall_s"] > 0 and result["cpu_s"] > 0 and len(rows) == 4 and set(rows["com_x_m"].round(9)) == {-0.05}
     assert set(rows["status"]) <= {"balanced", "no_balanced_state", "solver_failure"}
     assert (rows.loc[rows["status"] == "balanced", "max_violation"] <= 1.0).all()
     for mode in ("single", "double"):

@@ -4,6 +4,7 @@ import mimetypes
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
+from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.core import provenance
 from exobalance.core.tables import TableError, load_all
 
@@ -17,6 +18,11 @@ for old_key, new_key in MOVED_KEYS.items():
                             f"{{horizon_s, intervals, points_per_interval, grading}} (set {new_key})")
 
 validate(config, "../schemas/config.schema.yaml")
+
+try:  # an HSL solver needs its library: say so now, not in the first BSB job
+    LinearSolver.from_config(config["bsb"])
+except ValueError as err:
+    raise WorkflowError(f"config bsb.linear_solver / bsb.hsllib: {err}") from None
 
 try:
     TABLES = load_all(config["tables"])

@@ -405,10 +405,10 @@ properties:
         unit: '-'
         default: condensed
       hsllib:
-        type: [string, "null"]
-        description: Path of the HSL shared library (libhsl.so) for an HSL linear_solver; unused otherwise.
+        type: string
+        description: 'Path of the HSL shared library (libhsl.so) for an HSL linear_solver; unused otherwise ("": none).'
         unit: '-'
-        default: null
+        default: ""
       condensed_threshold:
         type: number
         exclusiveMinimum: 0

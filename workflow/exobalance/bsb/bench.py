@@ -1,6 +1,8 @@
-"""Benchmark of the BSB stage (`make bench`): the paper grid solved twice, by a plain baseline and
-by the pipeline's method, with wall times, time per point, iterations, balanced points and the
-largest difference in v_extreme, all on the converged meshes (bsb.refine).
+"""Benchmark of the BSB stage (`make bench`): the paper grid solved three times, by a plain
+baseline, by the pipeline's method with IPOPT's MUMPS (the reference: the method before the
+condensed KKT solver) and by the pipeline's method as configured, with wall and CPU seconds, time
+per point, iterations, balanced points and the differences in v_extreme, all on the converged
+meshes (bsb.refine).
 
 baseline: the same formulation on the converged mesh, one cold static start per point, no warm
           start, no retry, the NLP in CasADi MX with CasADi's automatic derivatives (no code
@@ -11,14 +13,16 @@ method:   the pipeline's own BSB stages (sweeps, refinement in parts, along the 
           convergence study left out), run by Snakemake on `--cores 2` in a folder of their
           own (results/bench/stride<K>/method_run/) from a copy of the workspace stage's
           results: the same jobs and the same scheduler as `make run`.
+reference: the same with bsb.linear_solver = mumps (results/bench/stride<K>/reference_run/).
+CPU seconds are those of the run's process and all its descendants (getrusage).
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
-    python -m exobalance.bsb.bench [--config config/config.yaml] [--stride K] [--run method baseline]
+    python -m exobalance.bsb.bench [--config config/config.yaml] [--stride K] [--run method reference baseline]
                                [--baseline-workers 2]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
 the baseline saves every point as it is solved (stride<K>/baseline_parts/), so a killed baseline
 run resumes where it stopped when started again with the same settings;
-with both present, comparison.parquet there has one row per point and direction, and the points
-where the method's envelope is smaller than the baseline's are printed.
+with the method and another run present, comparison_<run>.parquet there has one row per point
+and direction, and the points where the method's envelope is smaller are printed.
 """
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ import dataclasses
 import json
 import multiprocessing
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -41,7 +46,9 @@ import yaml
 from exobalance import bsb
 from exobalance.core import processes, provenance, tables
 
-RUNS = {"method": 2, "baseline": 1}  # run name: cores (method: Snakemake's) or worker processes (baseline)
+RUNS = {"method": 2, "reference": 2, "baseline": 1}  # run: Snakemake's cores, or the baseline's worker processes
+REFERENCE_SOLVER = "mumps"  # the reference run's bsb.linear_solver
+TOLERANCE = 0.005  # the method's v_extreme may be this fraction below the reference's
 MODES = ("single", "double")
 SWEEPS = [(mode, direction) for mode in MODES for direction in ("forward", "backward")]
 
@@ -65,28 +72,36 @@ def _grid_setup(config: dict, mode: str, stride: int, root: Path):
     return bsb.Setup.from_config(loaded, config), points, reach
 
 
-def method_run(config_path: Path, stride: int, root: Path, out: Path, cores: int) -> dict:
-    """The pipeline's BSB stages on the grid (every stride-th point, `bsb.grid_stride`), run by
-    Snakemake in out/method_run from a copy of root's workspace results: the refined rows of both
-    modes, the wall time of that Snakemake call (no NLP build time apart: it is in the jobs)."""
-    workdir = (out / "method_run").resolve()
+def cpu_seconds() -> float:
+    """User and system CPU seconds of this process and its waited-for descendants so far."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def method_run(config_path: Path, stride: int, root: Path, out: Path, cores: int, name: str = "method",
+               bsb_overrides: dict | None = None) -> dict:
+    """The pipeline's BSB stages on the grid (every stride-th point, `bsb.grid_stride`; and
+    `bsb_overrides`), run by Snakemake in out/<name>_run from a copy of root's workspace results:
+    the refined rows of both modes, the wall and CPU seconds of that Snakemake call (no NLP build
+    time apart: it is in the jobs)."""
+    workdir = (out / f"{name}_run").resolve()
     shutil.rmtree(workdir, ignore_errors=True)
     (workdir / "results").mkdir(parents=True)
     (workdir / "config").symlink_to(root / "config")
     shutil.copytree(root / "results" / "workspace", workdir / "results" / "workspace")
     override = workdir / "bench.yaml"
-    override.write_text(yaml.safe_dump({"bsb": {"grid_stride": stride}}))
+    override.write_text(yaml.safe_dump({"bsb": {"grid_stride": stride, **(bsb_overrides or {})}}))
     def snakemake(*args):  # targets first: --configfile takes every name after it
         subprocess.run([str(Path(sys.executable).parent / "snakemake"), *args, "--snakefile", str(root / "Snakefile"),
                         "--directory", str(workdir), "--cores", str(cores),
                         "--configfile", str(config_path.resolve()), str(override)], check=True)
 
     snakemake(*[f"results/workspace/MANIFEST.{mode}.sha256" for mode in MODES], "--touch")  # the copy is up to date
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), cpu_seconds()
     snakemake(*[f"results/bsb/MANIFEST.{mode}.sha256" for mode in MODES])
-    wall_s = time.perf_counter() - start
+    wall_s, cpu_s = time.perf_counter() - start, cpu_seconds() - cpu
     rows = pd.concat([pd.read_parquet(workdir / f"results/bsb/{mode}.parquet") for mode in MODES], ignore_index=True)
-    return {"rows": rows, "wall_s": wall_s, "build_s": np.nan}
+    return {"rows": rows, "wall_s": wall_s, "cpu_s": cpu_s, "build_s": np.nan}
 
 
 def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBProblem:
@@ -129,8 +144,10 @@ def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray,
 
 def baseline_run(config: dict, stride: int, root: Path, workers: int, out: Path) -> dict:
     """The baseline's rows, wall time and NLP build seconds: its build time plus its points' seconds
-    (one process: the wall time, also when resumed)."""
+    (one process: the wall time, also when resumed); CPU seconds of this call (not of a resumed
+    run's earlier calls)."""
     tasks = [(config, mode, direction, stride, root, out) for mode, direction in SWEEPS]
+    cpu = cpu_seconds()
     if workers == 1:
         outputs = [_baseline_task(t) for t in tasks]
     else:
@@ -140,7 +157,7 @@ def baseline_run(config: dict, stride: int, root: Path, workers: int, out: Path)
             outputs = list(pool.map(_baseline_task, tasks))
     rows = pd.concat([o[0] for o in outputs], ignore_index=True)
     build_s = sum(o[1] for o in outputs)
-    return {"rows": rows, "wall_s": build_s + rows["elapsed_s"].sum(), "build_s": build_s}
+    return {"rows": rows, "wall_s": build_s + rows["elapsed_s"].sum(), "cpu_s": cpu_seconds() - cpu, "build_s": build_s}
 
 
 def report(name: str, result: dict) -> str:
@@ -150,33 +167,45 @@ def report(name: str, result: dict) -> str:
     per_point = rows["solve_s"] + (rows["sweep_solve_s"] if sweep else 0.0)
     iterations = rows["iterations"].sum() + (rows["sweep_iterations"].sum() if sweep else 0)
     build = "in the jobs" if np.isnan(result["build_s"]) else f"{result['build_s']:6.1f} s"
-    return (f"{name:9s} wall {result['wall_s']:8.1f} s | NLP build {build} | points {len(rows)} | "
+    return (f"{name:9s} wall {result['wall_s']:8.1f} s | CPU {result['cpu_s']:8.1f} s | NLP build {build} | "
+            f"points {len(rows)} | "
             f"time per point median {per_point.median():6.2f} s, max {per_point.max():7.2f} s | "
             f"iterations {int(iterations)} | balanced {int((rows['status'] == 'balanced').sum())}")
 
 
-def compare(baseline: pd.DataFrame, method: pd.DataFrame) -> pd.DataFrame:
+def compare(other: pd.DataFrame, method: pd.DataFrame, other_name: str = "baseline") -> pd.DataFrame:
     """One row per point and direction of both runs: statuses, v_extreme, gain = d * (v_method -
-    v_baseline), and `method_worse` where the baseline is balanced and the method is not or has
-    a smaller d * v."""
+    v_other), and `method_worse` where the other run is balanced and the method is not or has a
+    smaller d * v; `beyond_tolerance` where it is not or is over TOLERANCE smaller."""
     key = ["mode", "direction", "com_x_m", "com_y_m"]
     columns = key + ["status", "v_extreme_mps", "best_start", "iterations", "solve_s"]
-    both = baseline[columns].merge(method[columns], on=key, suffixes=("_baseline", "_method"))
+    both = other[columns].merge(method[columns], on=key, suffixes=(f"_{other_name}", "_method"))
     sign = np.where(both["direction"] == "forward", 1.0, -1.0)
-    both["gain_mps"] = sign * (both["v_extreme_mps_method"] - both["v_extreme_mps_baseline"])
-    base_balanced = both["status_baseline"] == "balanced"
-    lost = base_balanced & (both["status_method"] != "balanced")
-    both["method_worse"] = lost | (base_balanced & (both["gain_mps"] < -1e-6))
+    both["gain_mps"] = sign * (both["v_extreme_mps_method"] - both[f"v_extreme_mps_{other_name}"])
+    other_balanced = both[f"status_{other_name}"] == "balanced"
+    lost = other_balanced & (both["status_method"] != "balanced")
+    both["method_worse"] = lost | (other_balanced & (both["gain_mps"] < -1e-6))
+    allowed = TOLERANCE * both[f"v_extreme_mps_{other_name}"].abs()
+    both["beyond_tolerance"] = lost | (other_balanced & (both["gain_mps"] < -allowed))
     return both
 
 
-def summary(comparison: pd.DataFrame) -> str:
+def balanced_ranges(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per mode, direction and row: the lowest and highest X of the balanced points, and how many."""
+    balanced = rows[rows["status"] == "balanced"]
+    return (balanced.groupby(["mode", "direction", "com_y_m"])["com_x_m"].agg(["min", "max", "count"])
+            .rename(columns={"min": "x_min_m", "max": "x_max_m", "count": "balanced"}).reset_index())
+
+
+def summary(comparison: pd.DataFrame, other_name: str = "baseline") -> str:
     solved = comparison["gain_mps"].notna()
     smaller = comparison["method_worse"] & solved
     lost = comparison["method_worse"] & ~solved
+    beyond = comparison["beyond_tolerance"] & solved
     largest = comparison["gain_mps"][solved].abs().max() if solved.any() else np.nan
-    return (f"largest |v_method - v_baseline| {largest:.4f} m/s over {int(solved.sum())} points; method envelope "
-            f"smaller at {int(smaller.sum())} points, not balanced where the baseline is at {int(lost.sum())} points")
+    return (f"largest |v_method - v_{other_name}| {largest:.4f} m/s over {int(solved.sum())} points; method envelope "
+            f"smaller at {int(smaller.sum())} points ({int(beyond.sum())} by over {TOLERANCE:.1%}), "
+            f"not balanced where the {other_name} is at {int(lost.sum())} points")
 
 
 # bsb.refine keys that are not part of the problem both runs solve: how many jobs the pipeline
@@ -200,11 +229,47 @@ def save(rows: pd.DataFrame, path: Path, info: dict) -> None:
     provenance.write_manifest(path.parent / f"MANIFEST.{path.stem}.sha256", [path])
 
 
+def run(name: str, config: dict, args, root: Path, out: Path) -> dict:
+    if name == "baseline":
+        return baseline_run(config, args.stride, root, args.baseline_workers, out)
+    overrides = {"linear_solver": REFERENCE_SOLVER} if name == "reference" else {}
+    return method_run(Path(args.config), args.stride, root, out, RUNS[name], name, overrides)
+
+
+def compare_runs(out: Path) -> None:
+    """The method against each other run present in `out` (from the same config): the CPU and wall
+    ratios, the envelope comparison and the balanced ranges."""
+    if not (out / "method.parquet").is_file():
+        return
+    method, method_info = pd.read_parquet(out / "method.parquet"), provenance.read_provenance(out / "method.parquet")
+    for other in ("reference", "baseline"):
+        path = out / f"{other}.parquet"
+        if not path.is_file():
+            continue
+        info = provenance.read_provenance(path)
+        if _solved_with(method_info["config"]) != _solved_with(info["config"]):
+            print(f"not compared: {out}'s method and {other} rows come from different configs; rerun both")
+            continue
+        rows = pd.read_parquet(path)
+        comparison = compare(rows, method, other)
+        save(comparison, out / f"comparison_{other}.parquet", {"stride": method_info["stride"]})
+        print(f"method against {other}: CPU {info['cpu_s'] / method_info['cpu_s']:.2f}x fewer seconds, "
+              f"wall {info['wall_s'] / method_info['wall_s']:.2f}x; " + summary(comparison, other))
+        ranges = balanced_ranges(rows).merge(balanced_ranges(method), on=["mode", "direction", "com_y_m"],
+                                             how="outer", suffixes=(f"_{other}", "_method"))
+        print(ranges.to_string(index=False))
+        worse = comparison[comparison["method_worse"]]
+        if len(worse):
+            print("where the method's envelope is smaller:")
+            print(worse[["mode", "direction", "com_x_m", f"status_{other}", f"v_extreme_mps_{other}", "status_method",
+                         "v_extreme_mps_method", "gain_mps", "beyond_tolerance"]].to_string(index=False))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--config", default="config/config.yaml")
     parser.add_argument("--stride", type=int, default=1, help="every K-th grid point only (a quicker look)")
-    parser.add_argument("--run", nargs="+", choices=RUNS, default=list(RUNS), help="which runs (default both)")
+    parser.add_argument("--run", nargs="+", choices=RUNS, default=list(RUNS), help="which runs (default all)")
     parser.add_argument("--out", default="results/bench", help="folder for the rows (stride<K>/<run>.parquet)")
     parser.add_argument("--baseline-workers", type=int, default=RUNS["baseline"],
                         help="processes for the baseline's four (mode, direction) tasks; its wall time stays "
@@ -215,29 +280,14 @@ def main(argv=None):
     meshes = "; ".join(f"{mode} {bsb.Mesh.from_config(config['bsb']['refine'][mode]).label()}" for mode in ("single", "double"))
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
-        workers = args.baseline_workers if name == "baseline" else RUNS[name]
-        result = (method_run(Path(args.config), args.stride, root, out, workers) if name == "method"
-                  else baseline_run(config, args.stride, root, workers, out))
+        result = run(name, config, args, root, out)
         print(report(name, result), flush=True)
         save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
-                                                      "build_s": result["build_s"], "config": config})
+                                                      "cpu_s": result["cpu_s"], "build_s": result["build_s"],
+                                                      "config": config})
         if name == "baseline":  # complete: a new baseline run starts afresh
             shutil.rmtree(out / "baseline_parts", ignore_errors=True)
-    if all((out / f"{name}.parquet").is_file() for name in RUNS):
-        runs = {name: pd.read_parquet(out / f"{name}.parquet") for name in RUNS}
-        info = {name: provenance.read_provenance(out / f"{name}.parquet") for name in RUNS}
-        if _solved_with(info["method"]["config"]) != _solved_with(info["baseline"]["config"]):
-            print(f"not compared: {out}'s method and baseline rows come from different configs; rerun both")
-            return
-        walls = {name: info[name]["wall_s"] for name in RUNS}
-        comparison = compare(runs["baseline"], runs["method"])
-        save(comparison, out / "comparison.parquet", {"stride": args.stride})
-        print(f"speed-up {walls['baseline'] / walls['method']:.2f}x; " + summary(comparison))
-        worse = comparison[comparison["method_worse"]]
-        if len(worse):
-            print("where the method's envelope is smaller:")
-            print(worse[["mode", "direction", "com_x_m", "status_baseline", "v_extreme_mps_baseline", "status_method",
-                         "v_extreme_mps_method", "gain_mps"]].to_string(index=False))
+    compare_runs(out)
 
 
 if __name__ == "__main__":
