@@ -133,3 +133,28 @@ def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, directi
         violations[name] = bsb_check.check(nlp, pin_model, results[name]["x"], point, 10, TOLERANCES)["max_violation"]
     assert results["condensed"]["v"] == pytest.approx(results["mumps"]["v"], abs=1e-4)
     assert violations["condensed"] == pytest.approx(violations["mumps"], rel=0.05, abs=0.01)  # the same trajectory
+
+
+def test_a_breakdown_of_the_condensed_solver_is_solved_again_with_mumps_and_recorded(parts, planar_chain,  # noqa: F811
+                                                                                     monkeypatch):
+    """Where every start ends in a breakdown of the step computation (a status IPOPT gives when its
+    linear solver fails), the point is solved once more with MUMPS (start "mumps") and not lost;
+    where a start passed, or ended otherwise (an iteration limit), there is no such start."""
+    geometry, problem, pin_model, contact = parts
+    condensed = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+                               linear_solver=linear_solver.LinearSolver("condensed"))
+    point = np.array([0.0, 0.98])
+    start = [("static", condensed.static_start(_upright_near(planar_chain, contact, point)), None)]
+    solve = condensed.solve
+    monkeypatch.setattr(condensed, "solve", lambda *args, **kwargs: {**solve(*args, **kwargs), "success": False,
+                                                                     "return_status": "Error_In_Step_Computation"})
+    result = bsb.solve_point(condensed, pin_model, point, 1.0, start, TOLERANCES, 10)
+    assert [a["start"] for a in result["attempts"]] == ["static", "mumps"]
+    assert result["attempts"][1]["return_status"] == "Solve_Succeeded"
+    assert condensed.with_mumps().linear_solver.name == "mumps"
+    passed = result["attempts"][1]["max_violation"] <= 1.0  # the check decides, as for any start
+    assert (result["status"] == "balanced") == passed and (not passed or result["best_start"] == "mumps")
+    monkeypatch.setattr(condensed, "solve", lambda *args, **kwargs: {**solve(*args, **kwargs), "success": False,
+                                                                     "return_status": "Maximum_Iterations_Exceeded"})
+    result = bsb.solve_point(condensed, pin_model, point, 1.0, start, TOLERANCES, 10)
+    assert [a["start"] for a in result["attempts"]] == ["static"] and result["status"] == "solver_failure"

@@ -110,6 +110,9 @@ class BSBProblem:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
+        self._arguments = (chain, joints, lla, contact, geometry, limits, mesh, ipopt_options, margins, assembly,
+                           retry_margins)
+        self._with_mumps = None
         self.margins = margins or Margins()
         self.double = contact.mode == "double"
         self.weight = chain.params.weight
@@ -145,6 +148,13 @@ class BSBProblem:
             lower, upper = np.r_[lower[:3], 0.0], np.r_[upper[:3], geometry.max_heel_up]
         self.lbx = np.r_[np.repeat(lower, n), np.full(n * self.n_wrench, -np.inf)]
         self.ubx = np.r_[np.repeat(upper, n), np.full(n * self.n_wrench, np.inf)]
+
+    def with_mumps(self) -> "BSBProblem":
+        """The same NLP solved with MUMPS (built on first use, then kept; the same hard time limit)."""
+        if self._with_mumps is None:
+            self._with_mumps = BSBProblem(*self._arguments, linear_solver=LinearSolver("mumps"))
+            self._with_mumps.hard_time_limit = self.hard_time_limit
+        return self._with_mumps
 
     def _bounds(self, lower_point, upper_point) -> tuple[np.ndarray, np.ndarray]:
         """(lbg, ubg) of the NLP: the boundary equalities, then the point bounds at every point."""

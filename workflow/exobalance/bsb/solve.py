@@ -18,6 +18,8 @@ if TYPE_CHECKING:  # (problem imports this module)
     from exobalance.bsb.problem import BSBProblem
 
 INFEASIBLE = ("Infeasible_Problem_Detected",)
+# IPOPT's statuses of a breakdown in its step computation, where another linear solver may go on
+BREAKDOWNS = ("Error_In_Step_Computation", "Restoration_Failed", "Invalid_Number_Detected", "Internal_Error")
 
 
 def hard_time_limit(max_wall_time_s: float) -> float:
@@ -74,18 +76,20 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (kind, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
-    points), it is solved once more from itself with the retry margins (Start.RETRY). `attempts`:
-    every start's record (starts.record), in order.
+    points), it is solved once more from itself with the retry margins (Start.RETRY). If no
+    solution passes and a start broke down in the condensed KKT solver (BREAKDOWNS), that start is
+    solved once more by the same NLP with MUMPS (Start.MUMPS), so that no point is lost to the
+    faster solver. `attempts`: every start's record (starts.record), in order.
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
     restoration failure, a solution that fails the check)."""
     attempts = []
 
-    def attempt(name, x0, multipliers, retry=False):
+    def attempt(name, x0, multipliers, retry=False, nlp=problem):
         start = time.perf_counter()
         try:
-            result = guarded_solve(problem, point, direction, x0, multipliers, retry)
+            result = guarded_solve(nlp, point, direction, x0, multipliers, retry)
         except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
             attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0,
                              "solve_s": time.perf_counter() - start, "v": np.nan})
@@ -93,7 +97,7 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
         result["start"] = name
         attempts.append(result)
         if result["success"]:
-            result["check"] = check(problem, pin_model, result["x"], point, check_points_per_interval, tolerances)
+            result["check"] = check(nlp, pin_model, result["x"], point, check_points_per_interval, tolerances)
 
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
@@ -101,6 +105,10 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
         attempt(Start.RETRY, optimum["x"], optimum["multipliers"], retry=True)
     passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
+    broken = [x0 for (_, x0, _), a in zip(starts, attempts) if a["return_status"] in BREAKDOWNS]
+    if not passed and broken and problem.linear_solver.name == "condensed":
+        attempt(Start.MUMPS, broken[0], None, nlp=problem.with_mumps())
+        passed = [a for a in attempts[-1:] if "check" in a and a["check"]["max_violation"] <= 1.0]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     work = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
