@@ -12,13 +12,17 @@ from exobalance.mina import workspace as ws
 from test_bsb import SMALL, TOLERANCES, _upright_near, parts  # noqa: F401 (the fixture)
 
 
-def ipopt_kkt(rng, n_control=12, n_coordinates=3, inequalities=40, equalities=4, active=0.3, indefinite=0.0):
+def ipopt_kkt(rng, n_control=12, n_coordinates=3, inequalities=40, equalities=4, active=0.3, indefinite=0.0,
+              extra_slacks=False):
     """A KKT matrix laid out as IPOPT's (x, slacks, equality rows, inequality rows), the variables
     stored coordinate by coordinate, each row on four neighbouring control points; `active` of the
-    slacks with barrier weights 1e6-1e9 (nearly active rows), the rest 1e-3-1e2."""
+    slacks with barrier weights 1e6-1e9 (nearly active rows), the rest 1e-3-1e2. extra_slacks:
+    after x, two more slack-like variables per row (coupled to it by -1 and +1, a positive
+    diagonal), as a problem with elastic variables per row would have."""
     n_x = n_control * n_coordinates
     var = lambda k, c: c * n_control + k  # noqa: E731
-    n = n_x + 2 * inequalities + equalities
+    n_p = 2 * (inequalities + equalities) if extra_slacks else 0
+    n = n_x + n_p + 2 * inequalities + equalities
     K = np.zeros((n, n))
     for k in range(n_control):
         for c in range(n_coordinates):
@@ -30,14 +34,18 @@ def ipopt_kkt(rng, n_control=12, n_coordinates=3, inequalities=40, equalities=4,
     for r in range(inequalities + equalities):
         k0 = rng.integers(0, n_control - 3)
         variables = [var(k, c) for k in range(k0, k0 + 4) for c in range(n_coordinates) if rng.random() < 0.7]
-        row = n_x + r  # an equality row (r >= inequalities)
+        row = n_x + n_p + r  # an equality row (r >= inequalities)
         if r < inequalities:
-            slack, row = n_x + r, n_x + inequalities + equalities + r
+            slack, row = n_x + n_p + r, n_x + n_p + inequalities + equalities + r
             K[slack, slack] = 10 ** rng.uniform(6, 9) if rng.random() < active else 10 ** rng.uniform(-3, 2)
             K[row, slack] = K[slack, row] = -1.0
             K[row, row] = -1e-9 * rng.integers(0, 2)
         for v in variables or [var(k0, 0)]:
             K[row, v] = K[v, row] = rng.normal()
+        if extra_slacks:
+            for sign, p in ((-1.0, n_x + 2 * r), (1.0, n_x + 2 * r + 1)):
+                K[p, p] = 10 ** rng.uniform(-2, 4)
+                K[row, p] = K[p, row] = sign
     return K, linear_solver.time_order(n_control, n_coordinates)
 
 
@@ -69,11 +77,12 @@ def factor_and_solve(K, order, rhs, threshold=1e-5):
     return x, negatives, flag
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(6))
 @pytest.mark.parametrize("indefinite", [0.0, 1.0])
-def test_solution_and_inertia_equal_numpys(seed, indefinite):
+@pytest.mark.parametrize("extra_slacks", [False, True])
+def test_solution_and_inertia_equal_numpys(seed, indefinite, extra_slacks):
     rng = np.random.default_rng(seed)
-    K, order = ipopt_kkt(rng, indefinite=indefinite)
+    K, order = ipopt_kkt(rng, indefinite=indefinite, extra_slacks=extra_slacks)
     rhs = rng.normal(size=K.shape[0])
     x, negatives, flag = factor_and_solve(K, order, rhs)
     assert flag == 0
@@ -113,9 +122,10 @@ def test_an_hsl_solver_without_its_library_is_a_clear_error(tmp_path):
     assert linear_solver.LinearSolver("mumps").ipopt_options() == {"ipopt.linear_solver": "mumps"}
 
 
-@pytest.mark.parametrize("mode,point,direction", [("single", (0.0, 0.98), 1.0), ("single", (0.02, 0.98), -1.0),
-                                                   ("double", (-0.02, 0.98), 1.0)])
-def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, direction):  # noqa: F811
+@pytest.mark.parametrize("mode,point,direction,options", [
+    ("single", (0.0, 0.98), 1.0, {}), ("single", (0.02, 0.98), -1.0, {}), ("double", (-0.02, 0.98), 1.0, {}),
+    ("single", (0.0, 0.98), 1.0, {"ipopt.start_with_resto": "yes"})])  # through IPOPT's restoration phase
+def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, direction, options):  # noqa: F811
     geometry, problem, pin_model, contact = parts
     mesh = bsb.Mesh(horizon=1.5, intervals=8, points_per_interval=3, grading=1.5)
     contact = ws.ContactKinematics(planar_chain, geometry, mode)
@@ -127,7 +137,7 @@ def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, directi
     results, violations = {}, {}
     for name in ("mumps", "condensed"):
         nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, mesh,
-                             linear_solver=linear_solver.LinearSolver(name))
+                             options, linear_solver=linear_solver.LinearSolver(name))
         results[name] = nlp.solve(np.array(point), direction, nlp.static_start(q))
         assert results[name]["success"], (name, results[name]["return_status"])
         violations[name] = bsb_check.check(nlp, pin_model, results[name]["x"], point, 10, TOLERANCES)["max_violation"]

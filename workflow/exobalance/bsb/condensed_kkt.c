@@ -3,7 +3,8 @@
  *
  * IPOPT's KKT system has, in this order, the NLP's variables x (n_x rows), a slack s_i for each
  * inequality row, and the constraint rows; a slack has a positive diagonal and one coupling (-1)
- * to its row. The solver
+ * to its row (the solver also takes several per row). IPOPT's restoration phase eliminates its
+ * extra variables itself and passes systems of the same form. The solver
  *   1. eliminates each slack onto its row, leaving the row an effective diagonal d_r < 0;
  *   2. eliminates every inequality row with d_r < -threshold onto the variables (adding
  *      a_r a_r' / |d_r| to their block; one negative eigenvalue each);
@@ -31,7 +32,8 @@ typedef struct {
   int *order, *rank;                     /* rank -> variable, variable -> rank */
   int *var_first;                        /* per rank: lowest rank in its envelope */
   int *row_of, *row_index;               /* row number -> KKT index; KKT index -> row number or -1 */
-  int *slack_of;                         /* per row: its slack's KKT index, or -1 (equality row) */
+  int n_slacks, *slack_index, *slack_row, *slack_number; /* per slack: KKT index, row; KKT index -> slack */
+  char *has_slack;                       /* per row: whether a slack is eliminated onto it */
   int *row_min, *row_max;                /* per row: lowest and highest rank it touches */
   int *by_max;                           /* rows sorted by row_max */
   int *row_start, *row_slot;             /* per row: the group slot of each of its entries */
@@ -39,7 +41,7 @@ typedef struct {
   double *row_value;                     /* ... and its value (per factorization) */
   int *row_group, *group_start, *group_rank; /* per group: the ranks of its variables */
   /* per factorization */
-  double *d, *slack_d, *coupling;        /* per row: effective diagonal, slack diagonal, coupling */
+  double *d, *sigma, *coupling;          /* per row: effective diagonal; per slack: diagonal, coupling */
   char *kept;
   int *pos_var, *pos_row, *first, *env_start;
   double *env, *D, *group_block, *group_rows;
@@ -87,9 +89,10 @@ void condensed_reset_stats(void) { memset(&stats, 0, sizeof(stats)); }
 
 static void free_state(State *s) {
   if (!s) return;
-  void *arrays[] = {s->irn, s->icn, s->order, s->rank, s->var_first, s->row_of, s->row_index, s->slack_of,
+  void *arrays[] = {s->irn, s->icn, s->order, s->rank, s->var_first, s->row_of, s->row_index, s->slack_index,
+                    s->slack_row, s->slack_number, s->has_slack,
                     s->row_min, s->row_max, s->by_max, s->row_start, s->row_slot, s->row_entry, s->row_value, s->row_group,
-                    s->group_start, s->group_rank, s->d, s->slack_d, s->coupling, s->kept, s->pos_var, s->pos_row,
+                    s->group_start, s->group_rank, s->d, s->sigma, s->coupling, s->kept, s->pos_var, s->pos_row,
                     s->first, s->env_start, s->env, s->D, s->group_block, s->group_rows};
   for (size_t k = 0; k < sizeof(arrays) / sizeof(arrays[0]); k++) free(arrays[k]);
   free(s);
@@ -103,37 +106,45 @@ static State *pointer_in(const int *array) { State *s; memcpy(&s, array, sizeof(
  * (the rows of one collocation point), each variable's envelope. 0 or an error code. */
 static int analyse(State *s) {
   int n = s->n, nz = s->nz, nx = s->nx;
+  /* per non-variable index: its variable entries, its first other non-variable partner, whether more */
   int *partner = malloc(sizeof(int) * n), *var_links = calloc(n, sizeof(int));
+  char *several = calloc(n, 1);
   for (int i = 0; i < n; i++) partner[i] = -1;
-  int bad = 0;
   for (int k = 0; k < nz; k++) {
     int i = s->irn[k], j = s->icn[k];
     if (i == j) continue;
     if (i >= nx && j >= nx) {
-      if ((partner[i] >= 0 && partner[i] != j) || (partner[j] >= 0 && partner[j] != i)) bad = 1;
-      partner[i] = j; partner[j] = i;
+      if (partner[i] < 0) partner[i] = j; else several[i] |= partner[i] != j;
+      if (partner[j] < 0) partner[j] = i; else several[j] |= partner[j] != i;
     } else if (i >= nx) var_links[i]++;
     else if (j >= nx) var_links[j]++;
   }
-  /* a slack: linked to one other non-variable index only, and to no variable; IPOPT orders the
-     slacks before the rows (x, s, equality rows, inequality rows) */
+  /* a slack: one coupling to a row and nothing else; of two indices coupled only to each other,
+     IPOPT orders the slack first (x, s, equality rows, inequality rows) */
   s->row_index = malloc(sizeof(int) * n);
-  s->n_rows = 0;
-  for (int i = 0; i < n; i++) s->row_index[i] = -1;
+  s->slack_number = malloc(sizeof(int) * n);
+  s->slack_index = malloc(sizeof(int) * n);
+  s->slack_row = malloc(sizeof(int) * n);
+  s->n_rows = s->n_slacks = 0;
+  for (int i = 0; i < n; i++) s->row_index[i] = s->slack_number[i] = -1;
   for (int i = nx; i < n; i++) {
-    int is_slack = partner[i] > i && var_links[i] == 0;
-    if (!is_slack) s->row_index[i] = s->n_rows++;
+    int j = partner[i], alone = var_links[i] == 0 && !several[i] && j >= 0;
+    int partner_alone = j >= 0 && var_links[j] == 0 && !several[j];
+    if (alone && (!partner_alone || i < j)) s->slack_index[s->slack_number[i] = s->n_slacks++] = i;
+    else s->row_index[i] = s->n_rows++;
   }
+  int bad = 0;
   s->row_of = malloc(sizeof(int) * (s->n_rows + 1));
-  s->slack_of = malloc(sizeof(int) * (s->n_rows + 1));
-  for (int i = nx; i < n; i++)
-    if (s->row_index[i] >= 0) {
-      int r = s->row_index[i];
-      s->row_of[r] = i;
-      s->slack_of[r] = partner[i] >= 0 && s->row_index[partner[i]] < 0 ? partner[i] : -1;
-      if (partner[i] >= 0 && s->row_index[partner[i]] >= 0) bad = 1; /* two rows coupled: not IPOPT's form */
-    }
-  free(partner); free(var_links);
+  s->has_slack = calloc(s->n_rows + 1, 1);
+  for (int i = nx; i < n; i++) if (s->row_index[i] >= 0) s->row_of[s->row_index[i]] = i;
+  for (int k = 0; k < s->n_slacks; k++) {
+    int r = s->row_index[partner[s->slack_index[k]]];
+    if (r < 0) bad = 1;
+    else { s->slack_row[k] = r; s->has_slack[r] = 1; }
+  }
+  for (int k = 0; k < nz; k++) /* rows coupled to each other: not IPOPT's form */
+    bad |= s->irn[k] != s->icn[k] && s->row_index[s->irn[k]] >= 0 && s->row_index[s->icn[k]] >= 0;
+  free(partner); free(var_links); free(several);
   if (bad) return -2;
 
   /* each row's entries, sorted by rank */
@@ -251,8 +262,8 @@ static int analyse(State *s) {
     }
 
   int dim = nx + R;
-  s->d = malloc(sizeof(double) * (R + 1)); s->slack_d = malloc(sizeof(double) * (R + 1));
-  s->coupling = malloc(sizeof(double) * (R + 1)); s->kept = malloc(R + 1);
+  s->d = malloc(sizeof(double) * (R + 1)); s->kept = malloc(R + 1);
+  s->sigma = malloc(sizeof(double) * (s->n_slacks + 1)); s->coupling = malloc(sizeof(double) * (s->n_slacks + 1));
   s->pos_var = malloc(sizeof(int) * (nx + 1)); s->pos_row = malloc(sizeof(int) * (R + 1));
   s->first = malloc(sizeof(int) * (dim + 1)); s->env_start = malloc(sizeof(int) * (dim + 1));
   s->D = malloc(sizeof(double) * (dim + 1));
@@ -354,29 +365,28 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
   memset(INFO, 0, 20 * sizeof(int));
   *MAXFRT = 1;
   int nx = s->nx, R = s->n_rows;
-  double *slack_diag = calloc(s->n, sizeof(double));
-  for (int r = 0; r < R; r++) { s->d[r] = 0.0; s->coupling[r] = 0.0; }
+  for (int r = 0; r < R; r++) s->d[r] = 0.0;
+  for (int k = 0; k < s->n_slacks; k++) s->sigma[k] = s->coupling[k] = 0.0;
   for (int k = 0; k < s->nz; k++) {
     int i = s->irn[k], j = s->icn[k];
     if (i == j && i >= nx) {
       if (s->row_index[i] >= 0) s->d[s->row_index[i]] += A[k];
-      else slack_diag[i] += A[k];
+      else s->sigma[s->slack_number[i]] += A[k];
     } else if (i >= nx && j >= nx) {
-      int r = s->row_index[i] >= 0 ? s->row_index[i] : s->row_index[j];
-      s->coupling[r] += A[k];
+      s->coupling[s->slack_number[i] >= 0 ? s->slack_number[i] : s->slack_number[j]] += A[k];
     }
   }
   /* slacks onto their rows; the rows to keep */
+  int bad_slack = 0;
+  for (int k = 0; k < s->n_slacks; k++) {
+    if (!(s->sigma[k] > 0)) { bad_slack = 1; continue; }
+    s->d[s->slack_row[k]] -= s->coupling[k] * s->coupling[k] / s->sigma[k];
+  }
   s->n_kept = 0;
   for (int r = 0; r < R; r++) {
-    s->slack_d[r] = s->slack_of[r] >= 0 ? slack_diag[s->slack_of[r]] : 0.0;
-    if (s->slack_of[r] >= 0 && s->slack_d[r] > 0) s->d[r] -= s->coupling[r] * s->coupling[r] / s->slack_d[r];
-    s->kept[r] = s->slack_of[r] < 0 || !(s->slack_d[r] > 0) || s->d[r] >= -configured_threshold;
+    s->kept[r] = !s->has_slack[r] || s->d[r] >= -configured_threshold;
     s->n_kept += s->kept[r];
   }
-  free(slack_diag);
-  int bad_slack = 0;
-  for (int r = 0; r < R; r++) bad_slack |= s->slack_of[r] >= 0 && !(s->slack_d[r] > 0);
   lay_out(s);
   /* the kept part's entries */
   for (int k = 0; k < s->nz; k++) {
@@ -430,8 +440,8 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
   State *s = pointer_in(IW);
   int nx = s->nx, R = s->n_rows;
   double *y = malloc(sizeof(double) * (s->m + 1));
-  for (int r = 0; r < R; r++)
-    if (s->slack_of[r] >= 0) RHS[s->row_of[r]] -= s->coupling[r] / s->slack_d[r] * RHS[s->slack_of[r]];
+  for (int k = 0; k < s->n_slacks; k++)
+    RHS[s->row_of[s->slack_row[k]]] -= s->coupling[k] / s->sigma[k] * RHS[s->slack_index[k]];
   for (int a = 0; a < nx; a++) y[s->pos_var[a]] = RHS[s->order[a]];
   for (int r = 0; r < R; r++) {
     const int *ranks = s->group_rank + s->group_start[s->row_group[r]];
@@ -460,9 +470,8 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
     RHS[s->row_of[r]] = acc / s->d[r];
   }
   for (int a = 0; a < nx; a++) RHS[s->order[a]] = y[s->pos_var[a]];
-  for (int r = 0; r < R; r++)
-    if (s->slack_of[r] >= 0)
-      RHS[s->slack_of[r]] = (RHS[s->slack_of[r]] - s->coupling[r] * RHS[s->row_of[r]]) / s->slack_d[r];
+  for (int k = 0; k < s->n_slacks; k++)
+    RHS[s->slack_index[k]] = (RHS[s->slack_index[k]] - s->coupling[k] * RHS[s->row_of[s->slack_row[k]]]) / s->sigma[k];
   free(y);
   memset(INFO, 0, 20 * sizeof(int));
   stats.solves++;
