@@ -25,6 +25,7 @@ extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int 
                    const double *a, const int *lda, const double *beta, double *c, const int *ldc);
 
 #define RECENT 16 /* states kept alive: IPOPT builds a new solver object per solve */
+#define KEPT_PER_VARIABLE 2 /* the most rows kept factorised per group: this times its variables */
 
 typedef struct {
   int n, nz, nx, n_rows, n_groups, m;
@@ -356,6 +357,38 @@ static int factor_envelope(State *s) {
   return negative;
 }
 
+static int closer_to_zero(const void *a, const void *b) {
+  double da = *(const double *)a, db = *(const double *)b;
+  return (da < db) - (da > db);
+}
+
+/* The rows to keep factorised: the equality rows, and the inequality rows with d_r above
+ * -threshold (nearly active), but in each group no more than it has variables (independent
+ * active rows cannot be more): beyond that the most active are kept. Without the cap, iterates
+ * with most rows nearly active would make the band a dense block. */
+static void keep_rows(State *s) {
+  s->n_kept = 0;
+  for (int r = 0; r < s->n_rows;) {
+    int g = s->row_group[r], first = r, candidates = 0;
+    int allowed = KEPT_PER_VARIABLE * (s->group_start[g + 1] - s->group_start[g]);
+    for (; r < s->n_rows && s->row_group[r] == g; r++) {
+      s->kept[r] = !s->has_slack[r] || s->d[r] >= -configured_threshold;
+      if (!s->has_slack[r]) allowed--;
+      else candidates += s->kept[r];
+    }
+    if (candidates > allowed) { /* keep the `allowed` closest to zero */
+      double *d = s->group_rows, cut; /* free here: the condensation uses it later */
+      int c = 0;
+      for (int q = first; q < r; q++) if (s->kept[q] && s->has_slack[q]) d[c++] = s->d[q];
+      qsort(d, c, sizeof(double), closer_to_zero);
+      cut = allowed > 0 ? d[allowed - 1] : INFINITY;
+      for (int q = first, left = allowed > 0 ? allowed : 0; q < r; q++)
+        if (s->kept[q] && s->has_slack[q]) s->kept[q] = s->d[q] >= cut && left-- > 0;
+    }
+    for (int q = first; q < r; q++) s->n_kept += s->kept[q];
+  }
+}
+
 void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, int *LIW, int *IKEEP,
              int *NSTEPS, int *MAXFRT, int *IW1, int *ICNTL, double *CNTL, int *INFO) {
   (void)N; (void)NZ; (void)IRN; (void)ICN; (void)LA; (void)LIW; (void)NSTEPS; (void)IW1; (void)ICNTL; (void)CNTL;
@@ -382,11 +415,7 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
     if (!(s->sigma[k] > 0)) { bad_slack = 1; continue; }
     s->d[s->slack_row[k]] -= s->coupling[k] * s->coupling[k] / s->sigma[k];
   }
-  s->n_kept = 0;
-  for (int r = 0; r < R; r++) {
-    s->kept[r] = !s->has_slack[r] || s->d[r] >= -configured_threshold;
-    s->n_kept += s->kept[r];
-  }
+  keep_rows(s);
   lay_out(s);
   /* the kept part's entries */
   for (int k = 0; k < s->nz; k++) {
