@@ -9,9 +9,10 @@
  *   2. eliminates every inequality row with d_r < -threshold onto the variables (adding
  *      a_r a_r' / |d_r| to their block; one negative eigenvalue each);
  *   3. factors the rest (the variables, the equality rows and the nearly active rows, whose
- *      -1/d_r would swamp the Hessian) by an LDL' without pivoting in an envelope: the variables
- *      in the order given by condensed_configure (the spline's control points in time order),
- *      each kept row right after the last variable it touches, so the envelope is a band.
+ *      -1/d_r would swamp the Hessian; per group of rows at most KEPT_PER_VARIABLE times its
+ *      variables) by an LDL' without pivoting in an envelope: the variables in the order given
+ *      by condensed_configure (the spline's control points in time order), each kept row right
+ *      after the last variable it touches, so the envelope is a band.
  * The inertia is exact (Sylvester): one negative eigenvalue per eliminated row plus D's
  * negatives. A pivot that vanishes is reported as singularity, which makes IPOPT perturb.
  * Each factorization's state is kept by IPOPT's own arrays (IKEEP, IW), so several IPOPT
@@ -29,6 +30,7 @@ extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int 
 
 typedef struct {
   int n, nz, nx, n_rows, n_groups, m;
+  double threshold;                      /* rows with d_r above -threshold stay factorised */
   int *irn, *icn;                        /* the structure, 0-based */
   int *order, *rank;                     /* rank -> variable, variable -> rank */
   int *var_first;                        /* per rank: lowest rank in its envelope */
@@ -292,7 +294,7 @@ void ma27ad_(int *N, int *NZ, int *IRN, int *ICN, int *IW, int *LIW, int *IKEEP,
   *NSTEPS = 1; *OPS = 0.0;
   if (configured_nx < 0 || configured_nx > *N) { INFO[0] = -1; return; } /* not configured for this system */
   State *s = calloc(1, sizeof(State));
-  s->n = *N; s->nz = *NZ; s->nx = configured_nx;
+  s->n = *N; s->nz = *NZ; s->nx = configured_nx; s->threshold = configured_threshold;
   s->irn = malloc(sizeof(int) * (s->nz + 1)); s->icn = malloc(sizeof(int) * (s->nz + 1));
   for (int k = 0; k < s->nz; k++) { s->irn[k] = IRN[k] - 1; s->icn[k] = ICN[k] - 1; }
   s->order = malloc(sizeof(int) * (s->nx + 1)); s->rank = malloc(sizeof(int) * (s->nx + 1));
@@ -372,7 +374,7 @@ static void keep_rows(State *s) {
     int g = s->row_group[r], first = r, candidates = 0;
     int allowed = KEPT_PER_VARIABLE * (s->group_start[g + 1] - s->group_start[g]);
     for (; r < s->n_rows && s->row_group[r] == g; r++) {
-      s->kept[r] = !s->has_slack[r] || s->d[r] >= -configured_threshold;
+      s->kept[r] = !s->has_slack[r] || s->d[r] >= -s->threshold;
       if (!s->has_slack[r]) allowed--;
       else candidates += s->kept[r];
     }
