@@ -9,10 +9,10 @@
  *   2. eliminates every inequality row with d_r < -threshold onto the variables (adding
  *      a_r a_r' / |d_r| to their block; one negative eigenvalue each);
  *   3. factors the rest (the variables, the equality rows and the nearly active rows, whose
- *      -1/d_r would swamp the Hessian; per group of rows at most KEPT_PER_VARIABLE times its
- *      variables) by an LDL' without pivoting in an envelope: the variables in the order given
- *      by condensed_configure (the spline's control points in time order), each kept row right
- *      after the last variable it touches, so the envelope is a band.
+ *      -1/d_r would swamp the Hessian; see keep_rows) by an LDL' without pivoting in an
+ *      envelope: the variables in the order given by condensed_configure (the spline's control
+ *      points in time order), each kept row right after the last variable it touches, so the
+ *      envelope is a band.
  * The inertia is exact (Sylvester): one negative eigenvalue per eliminated row plus D's
  * negatives. A pivot that vanishes is reported as singularity, which makes IPOPT perturb.
  * Each factorization's state is kept by IPOPT's own arrays (IKEEP, IW), so several IPOPT
@@ -26,7 +26,8 @@ extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int 
                    const double *a, const int *lda, const double *beta, double *c, const int *ldc);
 
 #define RECENT 16 /* states kept alive: IPOPT builds a new solver object per solve */
-#define KEPT_PER_VARIABLE 2 /* the most rows kept factorised per group: this times its variables */
+#define KEPT_BUDGET 2 /* kept rows beyond this times the variables: the iterate is far from an optimum */
+#define KEPT_PER_VARIABLE 2 /* then the most rows kept per group: this times its variables */
 
 typedef struct {
   int n, nz, nx, n_rows, n_groups, m;
@@ -365,16 +366,21 @@ static int closer_to_zero(const void *a, const void *b) {
 }
 
 /* The rows to keep factorised: the equality rows, and the inequality rows with d_r above
- * -threshold (nearly active), but in each group no more than it has variables (independent
- * active rows cannot be more): beyond that the most active are kept. Without the cap, iterates
- * with most rows nearly active would make the band a dense block. */
+ * -threshold (nearly active). If they are more than KEPT_BUDGET times the variables (iterates far
+ * from an optimum, with nearly every row nearly active, whose band would be one dense block), each
+ * group keeps no more than KEPT_PER_VARIABLE times its variables, the most active. */
 static void keep_rows(State *s) {
+  s->n_kept = 0;
+  for (int r = 0; r < s->n_rows; r++) {
+    s->kept[r] = !s->has_slack[r] || s->d[r] >= -s->threshold;
+    s->n_kept += s->kept[r];
+  }
+  if (s->n_kept <= KEPT_BUDGET * s->nx) return;
   s->n_kept = 0;
   for (int r = 0; r < s->n_rows;) {
     int g = s->row_group[r], first = r, candidates = 0;
     int allowed = KEPT_PER_VARIABLE * (s->group_start[g + 1] - s->group_start[g]);
     for (; r < s->n_rows && s->row_group[r] == g; r++) {
-      s->kept[r] = !s->has_slack[r] || s->d[r] >= -s->threshold;
       if (!s->has_slack[r]) allowed--;
       else candidates += s->kept[r];
     }
