@@ -20,7 +20,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, const double *alpha,
                    const double *a, const int *lda, const double *beta, double *c, const int *ldc);
@@ -53,20 +52,11 @@ typedef struct {
   int n_kept;
 } State;
 
-typedef struct { int factorizations, solves, kept_max, dim_max; double factor_s, solve_s; } Stats;
-
 static int configured_nx = -1;
 static int *configured_order = NULL;
 static double configured_threshold = 1e-5;
 static State *recent[RECENT];
 static int recent_next = 0;
-static Stats stats;
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 /* The next solves' variables: their number, their factorization order, the elimination threshold. */
 int condensed_configure(int nx, const int *order, double threshold) {
@@ -83,13 +73,6 @@ int condensed_configure(int nx, const int *order, double threshold) {
   configured_threshold = threshold;
   return 0;
 }
-
-void condensed_stats(int *counts, double *seconds) {
-  counts[0] = stats.factorizations; counts[1] = stats.solves; counts[2] = stats.kept_max; counts[3] = stats.dim_max;
-  seconds[0] = stats.factor_s; seconds[1] = stats.solve_s;
-}
-
-void condensed_reset_stats(void) { memset(&stats, 0, sizeof(stats)); }
 
 static void free_state(State *s) {
   if (!s) return;
@@ -376,7 +359,6 @@ static void keep_rows(State *s) {
     s->n_kept += s->kept[r];
   }
   if (s->n_kept <= KEPT_BUDGET * s->nx) return;
-  s->n_kept = 0;
   for (int r = 0; r < s->n_rows;) {
     int g = s->row_group[r], first = r, candidates = 0;
     int allowed = KEPT_PER_VARIABLE * (s->group_start[g + 1] - s->group_start[g]);
@@ -393,14 +375,12 @@ static void keep_rows(State *s) {
       for (int q = first, left = allowed > 0 ? allowed : 0; q < r; q++)
         if (s->kept[q] && s->has_slack[q]) s->kept[q] = s->d[q] >= cut && left-- > 0;
     }
-    for (int q = first; q < r; q++) s->n_kept += s->kept[q];
   }
 }
 
 void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, int *LIW, int *IKEEP,
              int *NSTEPS, int *MAXFRT, int *IW1, int *ICNTL, double *CNTL, int *INFO) {
   (void)N; (void)NZ; (void)IRN; (void)ICN; (void)LA; (void)LIW; (void)NSTEPS; (void)IW1; (void)ICNTL; (void)CNTL;
-  double start = now();
   State *s = pointer_in(IKEEP);
   keep_pointer(IW, s);
   memset(INFO, 0, 20 * sizeof(int));
@@ -464,16 +444,11 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
   int negative = bad_slack ? -1 : factor_envelope(s);
   if (negative < 0) { INFO[0] = 3; INFO[1] = s->n - 1; } /* singular: IPOPT perturbs the system */
   INFO[14] = negative + eliminated;
-  stats.factorizations++;
-  if (s->n_kept > stats.kept_max) stats.kept_max = s->n_kept;
-  if (s->m > stats.dim_max) stats.dim_max = s->m;
-  stats.factor_s += now() - start;
 }
 
 void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXFRT, double *RHS, int *IW1,
              int *NSTEPS, int *ICNTL, int *INFO) {
   (void)N; (void)A; (void)LA; (void)LIW; (void)W; (void)MAXFRT; (void)IW1; (void)NSTEPS; (void)ICNTL;
-  double start = now();
   State *s = pointer_in(IW);
   int nx = s->nx, R = s->n_rows;
   double *y = malloc(sizeof(double) * (s->m + 1));
@@ -511,6 +486,4 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
     RHS[s->slack_index[k]] = (RHS[s->slack_index[k]] - s->coupling[k] * RHS[s->row_of[s->slack_row[k]]]) / s->sigma[k];
   free(y);
   memset(INFO, 0, 20 * sizeof(int));
-  stats.solves++;
-  stats.solve_s += now() - start;
 }

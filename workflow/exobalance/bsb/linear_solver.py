@@ -77,19 +77,6 @@ def configure(order: np.ndarray, threshold: float) -> None:
         raise ValueError("the order must be a permutation of the variables")
 
 
-def stats() -> dict:
-    """Counts and seconds since the last reset: factorizations, solves, the most rows kept and the
-    largest factorised dimension, seconds factoring and solving."""
-    counts, seconds = (ctypes.c_int * 4)(), (ctypes.c_double * 2)()
-    library()[1].condensed_stats(counts, seconds)
-    return dict(zip(["factorizations", "solves", "kept_max", "dim_max"], counts)) | \
-        dict(zip(["factor_s", "solve_s"], seconds))
-
-
-def reset_stats() -> None:
-    library()[1].condensed_reset_stats()
-
-
 def time_order(n_control: int, n_coordinates: int) -> np.ndarray:
     """The control points in time order, for variables stored coordinate by coordinate
     (variable c n_control + k is coordinate c's k-th control point)."""
