@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
 
-.PHONY: setup run run-slurm smoke test verify bench clean
+.PHONY: setup run run-slurm smoke study test verify bench clean
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,11 @@ run-slurm: setup
 
 smoke: setup
 	$(BIN)/snakemake --profile profiles/local --configfile config/smoke.yaml --cores $(CORES)
+
+# One study beyond the papers (config/studies/$(STUDY).yaml; docs/studies.md), e.g. make study STUDY=friction
+study: setup
+	$(BIN)/snakemake results/studies/$(STUDY)/MANIFEST.study.sha256 --profile profiles/local --cores $(CORES) \
+		--configfile config/config.yaml config/studies/$(STUDY).yaml
 
 test: setup
 	$(BIN)/pytest

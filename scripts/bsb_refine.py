@@ -19,6 +19,10 @@ def main(smk):
     first_step = pd.concat([pd.read_parquet(path) for path in smk.input.first_step], ignore_index=True)
     first_starts = pd.concat([pd.read_parquet(path) for path in smk.input.first_step_starts], ignore_index=True)
     first_results = bsb.first_step_results(first_step, first_starts, points)
+    if "tighter_results" in smk.input.keys():  # a study's looser variant: from the tighter one's solutions
+        first_results = bsb.from_tighter(setup, nlps, points, direction, first_results,
+                                         pd.read_parquet(smk.input.tighter_results),
+                                         pd.read_parquet(smk.input.tighter_trajectories), log=logging.info)
     frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # grid row by grid row, as the sweeps
         row = np.flatnonzero(points[:, 1] == y)

@@ -26,13 +26,14 @@ def row_ends_first(wildcards):
     return single_contact_first(wildcards) + 2
 
 
-def bsb_setup_params(*without):
-    """The config sections an NLP depends on, less the bsb keys `without`: params, so that changing
-    any of them reruns it (the sweeps do not depend on the refinement's or the study's settings)."""
-    bsb = {k: v for k, v in config["bsb"].items() if k not in without}
-    return {"model": config["model"], "physics": config["physics"],
-            "actuator": {"gear_ratio_degree": config["actuator"]["gear_ratio_degree"]},
-            "workspace": {"max_heel_up_deg": config["workspace"]["max_heel_up_deg"]}, "bsb": bsb}
+def setup_params(cfg, *without):
+    """The sections of config `cfg` an NLP depends on, less the bsb keys `without`: params, so that
+    changing any of them reruns it (the sweeps do not depend on the refinement's or the study's settings)."""
+    bsb = {k: v for k, v in cfg["bsb"].items() if k not in without}
+    return {"model": cfg["model"], "physics": cfg["physics"],
+            "actuator": {"gear_ratio_degree": cfg["actuator"]["gear_ratio_degree"]},
+            "workspace": {"max_heel_up_deg": cfg["workspace"]["max_heel_up_deg"]}, "bsb": bsb}
+
 
 
 rule bsb:
@@ -52,7 +53,7 @@ rule bsb:
         direction="forward|backward",
     params:
         code=code_hash("bsb"),
-        setup=bsb_setup_params("refine", "convergence"),
+        setup=setup_params(config, "refine", "convergence"),
     priority: single_contact_first
     log:
         "logs/bsb_{mode}_{direction}.log",
@@ -80,7 +81,7 @@ rule bsb_refine_points:
         part=r"\d+",
     params:
         code=code_hash("bsb_refine_points"),
-        setup=bsb_setup_params("convergence"),
+        setup=setup_params(config, "convergence"),
     priority: single_contact_first
     log:
         "logs/bsb_refine_points_{mode}_{direction}_{part}.log",
@@ -111,7 +112,7 @@ rule bsb_refine:
         direction="forward|backward",
     params:
         code=code_hash("bsb_refine"),
-        setup=bsb_setup_params("convergence"),
+        setup=setup_params(config, "convergence"),
     priority: row_ends_first
     log:
         "logs/bsb_refine_{mode}_{direction}.log",
@@ -196,7 +197,7 @@ rule bsb_convergence_point:
         point=r"\d+",
     params:
         code=code_hash("bsb_convergence_point"),
-        setup=bsb_setup_params(),
+        setup=setup_params(config),
     log:
         "logs/bsb_convergence_point_{point}.log",
     benchmark:

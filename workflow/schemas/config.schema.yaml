@@ -831,3 +831,52 @@ properties:
         default:
         - {name: positive BWS, stance_bws: 0.1, swing_bws: 0.2}
         - {name: negative BWS, stance_bws: -0.05, swing_bws: -0.1}
+  studies:
+    type: object
+    description: 'Studies beyond the papers (config/studies/<name>.yaml, given after config.yaml): per study name,
+      the contact modes it solves and its variants of the paper run''s BSB stages. A variant whose BSB settings
+      equal the paper run''s is the paper run (its results are results/bsb); every other variant is solved into
+      results/studies/<study>/<variant>/bsb; stage study_compare draws them side by side.'
+    unit: '-'
+    default: {}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [title, variants]
+      properties:
+        title:
+          type: string
+          description: What the study asks (the figure's title).
+        modes:
+          type: array
+          description: The contact modes the study solves.
+          items:
+            enum: [single, double]
+          minItems: 1
+          uniqueItems: true
+          default: [single, double]
+        variants:
+          type: object
+          description: Per variant name, its label, what it changes and, optionally, the variant it loosens.
+          minProperties: 1
+          propertyNames:
+            pattern: '^[A-Za-z0-9_.-]+$'
+          additionalProperties:
+            type: object
+            additionalProperties: false
+            required: [label]
+            properties:
+              label:
+                type: string
+                description: The variant's name in tables and figures.
+              config:
+                type: object
+                description: The keys the variant changes, as in config.yaml (merged over it; lists replaced).
+                default: {}
+              tighter:
+                type:
+                - string
+                - 'null'
+                description: A variant of the same study whose every constraint implies this one's; its certified
+                  solutions are candidates and starts here, so this boundary is nowhere below it.
+                default: null

@@ -14,7 +14,8 @@ Modules, in the order of the method:
 The names the stage scripts use are importable from here.
 """
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.method import below_chord, continue_row, part_indices, refine_points, refine_row, sweep, sweep_row
+from exobalance.bsb.method import (below_chord, continue_row, from_tighter, part_indices, refine_points, refine_row,
+                                   sweep, sweep_row)
 from exobalance.bsb.problem import DIRECTIONS, BSBProblem, ContactLimits, Margins, closed_chain
 from exobalance.bsb.results import (RESULT_COLUMNS, SWEEP_COLUMNS, first_step_results, first_step_table, project,
                                     refined_rows, refined_trajectories, result_rows, stored_final_configuration,
@@ -24,7 +25,8 @@ from exobalance.bsb.solve import better_result, guarded_solve, hard_time_limit, 
 from exobalance.bsb.starts import Start
 from exobalance.bsb.starts import table as start_table
 
-__all__ = ["Mesh", "below_chord", "continue_row", "part_indices", "refine_points", "refine_row", "sweep", "sweep_row",
+__all__ = ["Mesh", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points", "refine_row",
+           "sweep", "sweep_row",
            "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "RESULT_COLUMNS", "SWEEP_COLUMNS",
            "first_step_results", "first_step_table", "project", "refined_rows", "refined_trajectories",
            "result_rows", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",

@@ -17,14 +17,13 @@ import time
 import numpy as np
 import pandas as pd
 
-from exobalance.bsb.check import check
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.problem import DIRECTIONS, BSBProblem
 from exobalance.bsb.results import project, stored_solution
 from exobalance.bsb.setup import Setup
 from exobalance.bsb import starts as start_records
-from exobalance.bsb.solve import better_result, solve_point
-from exobalance.bsb.starts import Start, record
+from exobalance.bsb.solve import better_result, solve_point, stored_candidate
+from exobalance.bsb.starts import Start
 
 
 def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[dict],
@@ -97,19 +96,3 @@ def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> tuple
             "relative_change": change,
             "max_violation": check.get("max_violation", np.nan), "iterations": result["iterations"],
             "solve_s": result["solve_s"], "build_s": build_s}, result
-
-
-def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float, name: str, x: np.ndarray) -> dict:
-    """A stored solution x of `problem` itself as a bsb.solve_point result, not solved again:
-    'balanced' if it passes the independent check (its v from the NLP's objective), else a
-    solver failure; no IPOPT iterations (its seconds are the check's)."""
-    start = time.perf_counter()
-    result_check = check(problem, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
-    v = -float(problem.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
-    balanced = result_check["max_violation"] <= 1.0
-    seconds = time.perf_counter() - start
-    attempt = record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v, "check": result_check,
-                      "solve_s": seconds})
-    return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": v if balanced else np.nan,
-            "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
-            "iterations": 0, "solve_s": seconds, "attempts": [attempt]}

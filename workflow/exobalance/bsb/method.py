@@ -43,7 +43,7 @@ from exobalance.bsb.results import (
     stored_solution,
 )
 from exobalance.bsb.setup import RefineNLPs, Setup
-from exobalance.bsb.solve import better_result, solve_point
+from exobalance.bsb.solve import better_result, solve_point, stored_candidate
 from exobalance.bsb.starts import Start
 
 
@@ -148,6 +148,30 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
         for i, j in starts:
             tried[i, j] = speed[j]
             _solve(setup, nlps.near, points, i, direction_name, (Start.CHORD, results[j]["x"], None), results, log)
+
+
+def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
+                 results: list[dict | None], tighter_rows: pd.DataFrame, tighter_trajectories: pd.DataFrame,
+                 log=None) -> list[dict | None]:
+    """A study's looser variant (`results` updated in place and returned): at every point where the
+    tighter variant's refined result balances, its solution, which meets every constraint of this
+    NLP, checked here as it is ('tighter_as_stored', not solved; on the same mesh only) and solved
+    from ('tighter'). So this boundary is nowhere below the tighter one where that passes the check."""
+    direction = DIRECTIONS[direction_name]
+    rows = tighter_rows[(tighter_rows["direction"] == direction_name) & (tighter_rows["status"] == "balanced")]
+    for row in rows.itertuples():
+        i = int(np.argmin(np.hypot(points[:, 0] - row.com_x_m, points[:, 1] - row.com_y_m)))
+        if np.hypot(*(points[i] - (row.com_x_m, row.com_y_m))) > 1e-9:
+            continue  # not a point of this run's grid
+        mesh = Mesh(row.horizon_s, int(row.intervals), int(row.points_per_interval), row.grading)
+        x0 = stored_solution(nlps.near, mesh, tighter_trajectories, direction_name, points[i])
+        if x0 is None:
+            continue
+        _solve(setup, nlps.near, points, i, direction_name, (Start.TIGHTER, x0, None), results, log)
+        if mesh == nlps.near.mesh:
+            candidate = stored_candidate(setup, nlps.near, points[i], direction, Start.TIGHTER_AS_STORED, x0)
+            results[i] = better_result(results[i], candidate, direction)
+    return results
 
 
 def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direction_name: str, start: tuple,

@@ -16,6 +16,7 @@ from exobalance.bsb.starts import Start, record
 
 if TYPE_CHECKING:  # (problem imports this module)
     from exobalance.bsb.problem import BSBProblem
+    from exobalance.bsb.setup import Setup
 
 INFEASIBLE = ("Infeasible_Problem_Detected",)
 # IPOPT's statuses of a breakdown in its step computation, where another linear solver may go on
@@ -134,3 +135,19 @@ def better_result(a: dict, b: dict, direction: float) -> dict:
         return {**max(balanced, key=lambda r: r["v_extreme_mps"] * direction), **work}
     status = "no_balanced_state" if a["status"] == b["status"] == "no_balanced_state" else "solver_failure"
     return {**b, **work, "status": status}
+
+
+def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float, name: str, x: np.ndarray) -> dict:
+    """A stored solution x of `problem` itself as a bsb.solve_point result, not solved again:
+    'balanced' if it passes the independent check (its v from the NLP's objective), else a
+    solver failure; no IPOPT iterations (its seconds are the check's)."""
+    start = time.perf_counter()
+    result_check = check(problem, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
+    v = -float(problem.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
+    balanced = result_check["max_violation"] <= 1.0
+    seconds = time.perf_counter() - start
+    attempt = record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v, "check": result_check,
+                      "solve_s": seconds})
+    return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": v if balanced else np.nan,
+            "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
+            "iterations": 0, "solve_s": seconds, "attempts": [attempt]}

@@ -21,6 +21,8 @@ class Start(enum.StrEnum):
     REFINED = "refined"  # convergence study: the refined solution, projected
     SWEEP_AS_STORED = "sweep_as_stored"  # convergence study: the stored solution itself, checked, not solved
     REFINED_AS_STORED = "refined_as_stored"
+    TIGHTER = "tighter"  # study: a tighter variant's certified solution at the point
+    TIGHTER_AS_STORED = "tighter_as_stored"  # study: that solution itself, checked on this NLP, not solved
 
 
 COLUMNS = ["level", "mode", "direction", "com_x_m", "com_y_m", "intervals", "points_per_interval", "order", "start",

@@ -169,6 +169,29 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | 
     return fig
 
 
+def study_boundaries(envelope, title: str) -> plt.Figure:
+    """A study's BSBs (stage study_compare): per contact mode and row, each variant's forward and
+    backward boundary over COM X (balanced points only), one colour per variant (or per row when
+    the study has one variant and several rows)."""
+    modes = list(dict.fromkeys(envelope["mode"]))
+    fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 6.0), sharey=True, squeeze=False)
+    rows = sorted(set(envelope["com_y_m"]))
+    curves = [(v, label, y) for v, label in dict.fromkeys(zip(envelope["variant"], envelope["label"])) for y in rows]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, mode in zip(axes[0], modes):
+        for k, (variant, label, y) in enumerate(curves):
+            part = envelope[(envelope["mode"] == mode) & (envelope["variant"] == variant) & (envelope["com_y_m"] == y)]
+            name = label if len(rows) == 1 else f"{label}, Y = {y:.2f} m"
+            for direction, marker in (("forward", "^"), ("backward", "v")):
+                ok = part[(part["direction"] == direction) & (part["status"] == "balanced")].sort_values("com_x_m")
+                ax.plot(ok["com_x_m"], ok["v_extreme_mps"], marker, ls="-", ms=3, lw=1, color=colors[k % len(colors)],
+                        label=name if direction == "forward" else None)
+        _state_axes(ax, f"{BSB_STYLES[mode][1]}: {title}")
+    axes[0][0].set_ylabel("COM X velocity (m/s)")
+    fig.tight_layout()
+    return fig
+
+
 def gait_against_bsb(envs: dict, com) -> plt.Figure:
     """Figure 12: the gait's COM state trajectory, transfer against the double contact BSB and
     swing against the single contact BSB, with each phase's start and end."""

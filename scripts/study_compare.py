@@ -1,0 +1,25 @@
+"""Stage study_compare: a study's variants side by side (envelopes, balanced ranges, the paper run,
+the nesting of looser and tighter variants) and its figure."""
+import pandas as pd
+from exobalance.bsb import study
+from exobalance.core import figures, stage
+
+
+def main(smk):
+    spec = smk.params.spec
+    labels = {name: variant["label"] for name, variant in spec["variants"].items()}
+    frames = {}
+    for (variant, _), path in zip(smk.params.entries, smk.input.tables):
+        frames.setdefault(variant, []).append(pd.read_parquet(path))
+    envelope = study.envelopes({v: pd.concat(f, ignore_index=True) for v, f in frames.items()}, labels)
+    paper = smk.params.paper_variants
+    against = study.against(envelope, paper[0]) if paper else envelope.iloc[:0]
+    tighter = {name: v["tighter"] for name, v in spec["variants"].items() if v.get("tighter")}
+    nesting = study.looser_below_tighter(envelope, tighter)
+    stage.write_outputs(smk, tables={"envelopes": envelope, "ranges": study.ranges(envelope),
+                                     "against_paper": against, "nesting": nesting},
+                        figures={"figure": figures.study_boundaries(envelope, spec["title"])})
+
+
+if __name__ == "__main__":
+    stage.run(main, snakemake)  # noqa: F821 (injected by Snakemake)

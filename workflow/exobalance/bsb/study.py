@@ -1,0 +1,129 @@
+"""Studies beyond the papers: named sets of variants of the paper run's BSB stages.
+
+A study file (config/studies/<name>.yaml, given after config.yaml with --configfile) holds under
+`studies.<name>` the contact modes it solves and its variants, each a partial config merged over
+the paper run's (only what it changes). A variant whose BSB settings equal the paper run's is the
+paper run: its results are the paper run's files, not solved again. Every other variant is solved
+by the same BSB stages into results/studies/<study>/<variant>/bsb/. A variant may name a `tighter`
+variant of the same study (every constraint of the tighter NLP implies its own): the tighter
+variant's certified solutions are then candidates and starts of the looser one, so that the looser
+boundary is nowhere below the tighter one where both balance.
+"""
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pandas as pd
+
+from exobalance.bsb.bench import balanced_ranges
+
+PAPER_BSB_DIR = "results/bsb"
+
+
+def merged(base: dict, overrides: dict) -> dict:
+    """A deep copy of `base` with `overrides` merged in (mappings key by key; lists and values replaced)."""
+    out = copy.deepcopy(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def variant_config(config: dict, study: str, variant: str) -> dict:
+    """The paper run's config with the variant's overrides (and without the studies)."""
+    paper = {k: v for k, v in config.items() if k != "studies"}
+    return merged(paper, config["studies"][study]["variants"][variant].get("config", {}))
+
+
+def variants(config: dict) -> list[tuple[str, str]]:
+    """(study, variant) of every variant of every study in the config."""
+    return [(s, v) for s, spec in config.get("studies", {}).items() for v in spec["variants"]]
+
+
+def check_study(config: dict, study: str) -> None:
+    """ValueError naming the key when a study's modes or a variant's `tighter` are inconsistent."""
+    spec = config["studies"][study]
+    names = list(spec["variants"])
+    for name, variant in spec["variants"].items():
+        tighter = variant.get("tighter")
+        if tighter is None:
+            continue
+        if tighter not in names or tighter == name:
+            raise ValueError(f"studies.{study}.variants.{name}.tighter: {tighter!r} is not another variant of "
+                             f"the study (one of {[n for n in names if n != name]})")
+        seen, at = {name}, tighter
+        while at is not None:  # the tighter chain must end
+            if at in seen:
+                raise ValueError(f"studies.{study}.variants.{name}.tighter: the tighter variants form a cycle")
+            seen.add(at)
+            at = spec["variants"][at].get("tighter")
+
+
+def results_dir(config: dict, study: str, variant: str, setup_of) -> str:
+    """Where the variant's BSB results are: the paper run's when its BSB setup (`setup_of(config)`:
+    the config sections the NLPs depend on) equals the paper run's, else its own directory."""
+    if setup_of(variant_config(config, study, variant)) == setup_of(config):
+        return PAPER_BSB_DIR
+    return f"results/studies/{study}/{variant}/bsb"
+
+
+def envelopes(tables: dict[str, pd.DataFrame], labels: dict[str, str]) -> pd.DataFrame:
+    """One row per variant, point and direction: the outcome and v_extreme of the variant's result
+    table (`tables`: variant -> its modes' bsb tables joined), in the order of `labels`."""
+    columns = ["mode", "direction", "com_x_m", "com_y_m", "status", "v_extreme_mps", "max_violation",
+               "best_start", "refined"]
+    frames = [tables[v][columns].assign(variant=v, label=labels[v]) for v in labels]
+    out = pd.concat(frames, ignore_index=True)
+    return out[["variant", "label", *columns]]
+
+
+def ranges(envelope: pd.DataFrame) -> pd.DataFrame:
+    """Per variant, mode, direction and row: the balanced X range, the number of balanced points and
+    the extreme v (the largest |v_extreme|)."""
+    frames = []
+    for (variant, label), rows in envelope.groupby(["variant", "label"], sort=False):
+        r = balanced_ranges(rows)
+        balanced = rows[rows["status"] == "balanced"]
+        extreme = (balanced.assign(speed=balanced["v_extreme_mps"].abs())
+                   .groupby(["mode", "direction", "com_y_m"])["speed"].max().rename("max_abs_v_mps").reset_index())
+        frames.append(r.merge(extreme, on=["mode", "direction", "com_y_m"], how="left")
+                      .assign(variant=variant, label=label))
+    out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return out[["variant", "label", "mode", "direction", "com_y_m", "x_min_m", "x_max_m", "balanced",
+                "max_abs_v_mps"]] if len(out) else out
+
+
+def against(envelope: pd.DataFrame, reference: str) -> pd.DataFrame:
+    """Each variant's v_extreme beside the reference variant's at the same point and direction:
+    the difference (variant - reference; NaN where either is not balanced) and whether each balances."""
+    keys = ["mode", "direction", "com_x_m", "com_y_m"]
+    ref = envelope[envelope["variant"] == reference][keys + ["status", "v_extreme_mps"]]
+    ref = ref.rename(columns={"status": "reference_status", "v_extreme_mps": "reference_v_mps"})
+    out = envelope.merge(ref, on=keys, how="left")
+    both = (out["status"] == "balanced") & (out["reference_status"] == "balanced")
+    out["difference_mps"] = np.where(both, out["v_extreme_mps"] - out["reference_v_mps"], np.nan)
+    return out
+
+
+def looser_below_tighter(envelope: pd.DataFrame, tighter: dict[str, str], tolerance_mps: float = 1e-6) -> pd.DataFrame:
+    """The points where a variant's boundary lies below its tighter variant's (both balanced, the
+    looser's d * v smaller by more than `tolerance_mps`), or where only the tighter one balances:
+    empty when the studies' nesting holds."""
+    keys = ["mode", "direction", "com_x_m", "com_y_m"]
+    columns = ["looser", "tighter", *keys, "status", "v_extreme_mps", "status_tighter", "v_extreme_mps_tighter"]
+    frames = [pd.DataFrame(columns=columns)]
+    for looser, tight in tighter.items():
+        a = envelope[envelope["variant"] == looser].set_index(keys)
+        b = envelope[envelope["variant"] == tight].set_index(keys)
+        joined = a.join(b, lsuffix="", rsuffix="_tighter", how="inner")
+        d = np.where(joined.index.get_level_values("direction") == "forward", 1.0, -1.0)
+        tight_ok = joined["status_tighter"] == "balanced"
+        lost = tight_ok & (joined["status"] != "balanced")
+        below = tight_ok & (joined["status"] == "balanced") & (
+            d * joined["v_extreme_mps"] < d * joined["v_extreme_mps_tighter"] - tolerance_mps)
+        bad = joined[lost | below].reset_index()
+        frames.append(bad.assign(looser=looser, tighter=tight)[columns])
+    return pd.concat(frames, ignore_index=True)
