@@ -67,6 +67,7 @@ gait:
   samples_per_second: 100
 bsb:
   friction_coefficient: 0.8
+  actuator: {model: lla, stall_torque_scale: 1.0, generation: 1}
   sweep_mesh: {horizon_s: 2.0, intervals: 14, points_per_interval: 8, grading: 2.5}
   constraint_margin: 1.0
   retry_constraint_margin: 3.0

@@ -175,3 +175,45 @@ def test_limit_samples_cover_dh_ranges(joints, lla, built):
     # the right hip's deep flexion maps beyond theta_A = 0, outside the LLA's admissible range
     hip = samples[samples.dh_joint == 4]
     assert not hip.in_actuator_range.all() and hip.in_actuator_range.any()
+
+
+LLA_SPEC = {"model": "lla", "stall_torque_scale": 1.0, "generation": 1}
+
+
+def test_generation_one_is_the_papers_motor_and_gearbox(paper_tables):
+    """Paper 002's Generation One: 7.2 Nm motor, 24:1, 60 Nm structural peak, 80 r/min peak output
+    speed taken as the no-load end of the torque-speed line (hand-computed)."""
+    gen1 = actuator.joint_actuator(paper_tables, {**LLA_SPEC, "model": "fixed_ratio"}, 3)
+    assert gen1.ratio(-1.0) == 24.0
+    no_load = 80 * 2 * math.pi / 60 * 24  # rad/s at the motor
+    assert gen1.omega_max == pytest.approx(no_load)
+    # at half the peak output speed and a quarter of the stall output torque: on the line at 3/4
+    speed, load, both, peak = gen1.usage(0.0, 0.5 * 80 * 2 * math.pi / 60, 0.25 * 7.2 * 24)
+    assert (speed, load, both) == pytest.approx((0.5, 0.25, 0.75))
+    assert peak == pytest.approx(0.25 * 7.2 * 24 / 60)  # 43.2 Nm of the 60 Nm structure
+    # the structure binds first in torque: 61 Nm at rest violates only the peak row
+    limits = np.array(gen1.limits(0.0, 0.0, 61.0))
+    assert limits.max() == pytest.approx(61 / 60 - 1)
+    assert np.sum(limits > 0) == 1
+
+
+def test_a_generation_without_a_complete_row_is_refused(paper_tables):
+    with pytest.raises(ValueError, match="generation 2 .* gives no motor_peak_torque_Nm"):
+        actuator.joint_actuator(paper_tables, {**LLA_SPEC, "model": "fixed_ratio", "generation": 2}, 3)
+    with pytest.raises(ValueError, match="not a row"):
+        actuator.joint_actuator(paper_tables, {**LLA_SPEC, "model": "fixed_ratio", "generation": 7}, 3)
+
+
+def test_the_stall_torque_scale_scales_only_the_torque_limit(paper_tables, lla):
+    twice = actuator.joint_actuator(paper_tables, {**LLA_SPEC, "stall_torque_scale": 2.0}, 3)
+    assert actuator.joint_actuator(paper_tables, LLA_SPEC, 3) == lla
+    theta_a, rate, tau = -1.25, 0.3, 40.0
+    speed, load, _ = lla.usage(theta_a, rate, tau)
+    speed2, load2, both2 = twice.usage(theta_a, rate, tau)
+    assert (speed2, load2, both2) == pytest.approx((speed, load / 2, speed + load / 2))
+
+
+def test_lla_limits_are_its_usage_on_both_sides(lla):
+    speed, load, both = lla.usage(-1.0, 0.2, 15.0)
+    assert lla.limits(-1.0, 0.2, 15.0) == pytest.approx([speed - 1, -speed - 1, load - 1, -load - 1, both - 1, -both - 1])
+    assert actuator.NoActuatorLimits().limits(-1.0, 0.2, 1e6) == []

@@ -12,6 +12,7 @@ from conftest import CONFIG, toe_off_pose
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import method as bsb_method
+from exobalance.bsb.solve import stored_candidate
 from exobalance.mina import actuator
 from exobalance.mina import pinocchio_model as pm
 from exobalance.mina import workspace as ws
@@ -140,7 +141,7 @@ def test_three_outcomes(parts, planar_chain):
                           TOLERANCES, 10)
     assert far["status"] == "no_balanced_state" and np.isnan(far["v_extreme_mps"])
     # one IPOPT iteration cannot solve it: a solver failure, recorded, not dropped
-    capped = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+    capped = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                             {"ipopt.max_iter": 1})
     failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach), None)],
                              TOLERANCES, 10)
@@ -173,7 +174,7 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, p
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
     start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
-    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     lower, upper = retrying.retry_bounds
     n_boundary = len(retrying.lbg) - len(SMALL.collocation_times()) * len(retrying.lbg_point)
@@ -221,7 +222,7 @@ def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_f
 def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, params):
     geometry, problem, pin_model, _ = parts
     contact = ws.ContactKinematics(planar_chain, geometry, "double")
-    double = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL)
+    double = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL)
     reach = ws.COMReach(planar_chain, contact)
     seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
     q = reach.solve(np.array([-0.02, 0.98]), seed)
@@ -258,7 +259,7 @@ def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_
     assert results[1]["status"] == "solver_failure" and "simulated crash" in _statuses(results[1])
     assert all("Solve_Succeeded" in _statuses(results[k]) for k in (0, 2))
     monkeypatch.undo()
-    slow = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+    slow = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                           {"ipopt.max_wall_time": 1e-3})
     timed_out = bsb.solve_point(slow, pin_model, points[0], 1.0, [("static", slow.static_start(reach[0]), None)],
                                 TOLERANCES, 10)
@@ -349,7 +350,7 @@ def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
 def test_margins_move_every_inequality_inside_its_limit(parts, planar_chain):
     geometry, problem, _, contact = parts
     margins = bsb.Margins(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0, length_m=1e-3)
-    tight = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+    tight = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                            margins=margins)
     n_act = 6 * 3  # speed, load and their sum per joint, each in [-1, 1]
     np.testing.assert_allclose(tight.ubg_point[:n_act], 0.99)
@@ -368,7 +369,7 @@ def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, 
     at random points, multipliers and both directions."""
     geometry, problem, _, _ = parts
     contact = ws.ContactKinematics(planar_chain, geometry, mode)
-    built = {assembly: bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits,
+    built = {assembly: bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits,
                                       SMALL, assembly=assembly) for assembly in ("compiled", "expanded")}
     rng = np.random.default_rng(3)
     compiled, reference = built["compiled"], built["expanded"]
@@ -399,7 +400,7 @@ def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
     q = _upright_near(planar_chain, contact, (0.0, 0.98))
     single_x = problem.static_start(q) + rng.normal(0, 0.02, problem.n_x)
     double_contact = ws.ContactKinematics(planar_chain, geometry, "double")
-    double = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, double_contact, geometry, problem.limits, SMALL)
+    double = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, double_contact, geometry, problem.limits, SMALL)
     seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
     q_double = ws.COMReach(planar_chain, double_contact).solve(np.array([-0.02, 0.98]), seed)
     double_x = double.static_start(q_double) + np.r_[rng.normal(0, 0.002, 4 * SMALL.n_control),
@@ -672,3 +673,27 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
         bsb.first_step_results(pd.concat([first_step, first_step.iloc[:1]]), first_starts, points)
     with pytest.raises(ValueError, match="not grid points"):
         bsb.first_step_results(first_step, first_starts, points[1:])
+
+
+def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actuator(parts, planar_chain):
+    """No actuator limits is looser than the LLA: its NLP has exactly the 3 usage rows per joint
+    fewer, the LLA's certified optimum (X = 0.00 m backward, through the retry of the test above)
+    passes its check with the same v (a candidate, not solved), and a solve from it ends no lower."""
+    from types import SimpleNamespace
+    geometry, problem, pin_model, contact = parts
+    margins = bsb.Margins.of(TOLERANCES, 15.0)
+    tight_nlp, free = (bsb.BSBProblem(planar_chain, problem.joints, model, contact, geometry, problem.limits, SMALL,
+                                      retry_margins=margins)
+                       for model in (problem.actuator, actuator.NoActuatorLimits()))
+    assert len(tight_nlp.lbg_point) - len(free.lbg_point) == 3 * len(problem.joints)
+    point = np.array([0.0, 0.98])
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    tight = bsb.solve_point(tight_nlp, pin_model, point, -1.0, start, TOLERANCES, 10)
+    assert tight["status"] == "balanced"
+    setup = SimpleNamespace(pin_model=pin_model, check_points_per_interval=10, tolerances=TOLERANCES)
+    candidate = stored_candidate(setup, free, point, -1.0, "tighter_as_stored", tight["x"])
+    assert candidate["status"] == "balanced"
+    assert candidate["v_extreme_mps"] == pytest.approx(tight["v_extreme_mps"], abs=1e-12)
+    loose = bsb.solve_point(free, pin_model, point, -1.0, [("tighter", tight["x"], None)], TOLERANCES, 10)
+    best = bsb.better_result(loose, candidate, -1.0)
+    assert -best["v_extreme_mps"] >= -tight["v_extreme_mps"]

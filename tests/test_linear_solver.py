@@ -136,7 +136,7 @@ def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, directi
         q = _upright_near(planar_chain, contact, point)
     results, violations = {}, {}
     for name in ("mumps", "condensed"):
-        nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, mesh,
+        nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, mesh,
                              options, linear_solver=linear_solver.LinearSolver(name))
         results[name] = nlp.solve(np.array(point), direction, nlp.static_start(q))
         assert results[name]["success"], (name, results[name]["return_status"])
@@ -151,7 +151,7 @@ def test_a_breakdown_of_the_condensed_solver_is_solved_again_with_mumps_and_reco
     linear solver fails), the point is solved once more with MUMPS (start "mumps") and not lost;
     where a start passed, or ended otherwise (an iteration limit), there is no such start."""
     geometry, problem, pin_model, contact = parts
-    condensed = bsb.BSBProblem(planar_chain, problem.joints, problem.lla, contact, geometry, problem.limits, SMALL,
+    condensed = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                                linear_solver=linear_solver.LinearSolver("condensed"))
     point = np.array([0.0, 0.98])
     start = [("static", condensed.static_start(_upright_near(planar_chain, contact, point)), None)]

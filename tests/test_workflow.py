@@ -536,3 +536,95 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
     differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
     assert differences == []
+
+
+# the studies on the smoke config, on one point of the single contact row (the smoke variant of each)
+STUDY_SMOKE = """bsb:
+  x_window_m: [-0.01, 0.01]
+  refine: {parts: 1}
+studies:
+  friction: {modes: [single]}
+  actuators: {modes: [single]}
+"""
+STUDIES = ("friction", "actuators")
+
+
+@pytest.fixture(scope="module")
+def study_run(smoke_run, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("study")
+    workdir = copy_repo(tmp / "repo")
+    shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
+    snakemake(workdir, "results/workspace/MANIFEST.single.sha256", "--touch")
+    configs = [*(f"config/studies/{s}.yaml" for s in STUDIES), config_file(tmp, STUDY_SMOKE)]
+    snakemake(workdir, *(f"results/studies/{s}/MANIFEST.study.sha256" for s in STUDIES), configs=configs)
+    return workdir
+
+
+def _study_table(workdir, study, name):
+    return pd.read_parquet(workdir / f"results/studies/{study}/{name}.parquet")
+
+
+def test_a_study_solves_its_new_variants_and_reads_the_paper_runs_results(study_run):
+    assert sorted(p.name for p in (study_run / "results/studies/friction").iterdir() if p.is_dir()) == ["mu_0.5", "mu_1.2"]
+    assert sorted(p.name for p in (study_run / "results/studies/actuators").iterdir() if p.is_dir()) == [
+        "generation_one", "lla_twice_stall", "no_limits"]
+    paper = pd.read_parquet(study_run / "results/bsb/single.parquet")
+    for study, variant in (("friction", "mu_0.8"), ("actuators", "lla")):
+        env = _study_table(study_run, study, "envelopes")
+        rows = env[env["variant"] == variant].merge(paper, on=["direction", "com_x_m", "com_y_m"], suffixes=("", "_paper"))
+        assert len(rows) == len(paper) == 2  # one point, both directions
+        assert (rows["status"] == rows["status_paper"]).all()
+        np.testing.assert_array_equal(rows["v_extreme_mps"], rows["v_extreme_mps_paper"])
+        assert (study_run / f"results/studies/{study}/bsb.png").stat().st_size > 0
+    meta = provenance.read_provenance(study_run / "results/studies/friction/mu_1.2/bsb/single_forward_refined.parquet")
+    assert meta["params"]["setup"]["bsb"]["friction_coefficient"] == 1.2
+    meta = provenance.read_provenance(study_run / "results/studies/actuators/no_limits/bsb/single.parquet")
+    assert "tighter" not in str(meta["params"])  # the table stage's params: code only
+    meta = provenance.read_provenance(study_run / "results/studies/actuators/no_limits/bsb/single_backward.parquet")
+    assert meta["params"]["setup"]["bsb"]["actuator"]["model"] == "none"
+
+
+def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
+    """Twice the stall torque and no actuator limits start from (and keep) the tighter variant's
+    certified optima, so their boundaries are nowhere below it; likewise friction 1.2 over 0.8."""
+    for study, pairs in (("friction", [("mu_1.2", "mu_0.8")]),
+                         ("actuators", [("lla_twice_stall", "lla"), ("no_limits", "lla_twice_stall")])):
+        assert _study_table(study_run, study, "nesting").empty
+        env = _study_table(study_run, study, "envelopes").set_index(["variant", "direction"])
+        for looser, tighter in pairs:
+            tight = env.loc[tighter]
+            balanced = tight.index[tight["status"] == "balanced"]
+            assert len(balanced) > 0  # the comparison is not empty
+            d = np.where(balanced == "forward", 1.0, -1.0)
+            assert np.all(d * env.loc[looser].loc[balanced, "v_extreme_mps"] >= d * tight.loc[balanced, "v_extreme_mps"])
+        ranges = _study_table(study_run, study, "ranges")
+        assert set(ranges["variant"]) <= set(env.index.get_level_values("variant"))
+
+
+@pytest.mark.parametrize("study_text, message", [
+    ("studies:\n  friction:\n    variants:\n      mu_1.2: {tighter: mu_9}\n",
+     "studies.friction.variants.mu_1.2.tighter: 'mu_9' is not another variant of the study"),
+    ("studies:\n  friction:\n    variants:\n      mu_0.5:\n        config: {bsb: {friction_coefficient: -0.5}}\n",
+     "studies.friction.variants.mu_0.5.config: Error validating config file.\n"
+     "ValidationError: -0.5 is less than or equal to the minimum of 0"),
+    ("studies:\n  friction:\n    variants:\n      mu_0.8: {tighter: mu_0.5}\n",
+     "studies.friction.variants.mu_0.8.tighter: this variant is the paper run"),
+    ("studies:\n  friction:\n    variants:\n      mu_0.5:\n        config: {bsb: {actuator: {model: fixed_ratio, generation: 2}}}\n",
+     "studies.friction.variants.mu_0.5.config: es_actuator_generations: generation 2 (powered knee exoskeleton) "
+     "gives no motor_peak_torque_Nm"),
+])
+def test_a_bad_study_stops_before_any_job(smoke_run, tmp_path, study_text, message):
+    override = config_file(tmp_path, study_text)
+    done = snakemake(smoke_run, "--dry-run", "results/studies/friction/MANIFEST.study.sha256",
+                     configs=["config/studies/friction.yaml", override], check=False)
+    assert done.returncode != 0
+    assert message in done.stdout + done.stderr
+    assert "localrule" not in done.stdout + done.stderr
+
+
+def test_an_actuator_model_without_its_table_values_stops_before_any_job(smoke_run, tmp_path):
+    override = config_file(tmp_path, "bsb:\n  actuator: {model: fixed_ratio, generation: 0}\n")
+    done = snakemake(smoke_run, "--dry-run", configs=[override], check=False)
+    assert done.returncode != 0
+    assert ("config bsb.actuator: es_actuator_generations: generation 0 (powered ankle exoskeleton) gives no "
+            "peak_torque_limit_Nm, peak_output_speed_rpm") in done.stdout + done.stderr

@@ -7,7 +7,7 @@
 # discretization study behind the converged meshes at one of its points, bsb_convergence joins them.
 
 BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
-              "gear_ratio_data", "passive_torque"]
+              "gear_ratio_data", "passive_torque", "es_actuator_generations"]
 DIRECTIONS = ["forward", "backward"]
 
 

@@ -7,6 +7,7 @@ from snakemake.utils import validate
 from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.core import provenance
 from exobalance.core.tables import TableError, load_all
+from exobalance.mina.actuator import joint_actuator
 
 MOVED_KEYS = {  # keys of earlier configs: where their settings live now
     f"bsb.{key}": f"bsb.sweep_mesh.{key}" for key in ("horizon_s", "intervals", "points_per_interval", "grading")
@@ -28,6 +29,11 @@ try:
     TABLES = load_all(config["tables"])
 except TableError as err:
     raise WorkflowError(f"invalid parameter table: {err}") from None
+
+try:  # the actuator model must be buildable from its table before any BSB job
+    joint_actuator(TABLES, config["bsb"]["actuator"], config["actuator"]["gear_ratio_degree"])
+except ValueError as err:
+    raise WorkflowError(f"config bsb.actuator: {err}") from None
 
 mimetypes.add_type("application/vnd.apache.parquet", ".parquet")  # for `snakemake --report`
 

@@ -28,7 +28,8 @@ for study_name, variant_name in bsb_study.variants(config):  # before any job: e
         bsb_study.check_study(config, study_name)
         variant_cfg = bsb_study.variant_config(config, study_name, variant_name)
         validate(variant_cfg, "../schemas/config.schema.yaml")
-        load_all({name: variant_cfg["tables"][name] for name in BSB_TABLES})
+        tables = load_all({name: variant_cfg["tables"][name] for name in BSB_TABLES})
+        joint_actuator(tables, variant_cfg["bsb"]["actuator"], variant_cfg["actuator"]["gear_ratio_degree"])
     except TableError as err:
         raise WorkflowError(f"{key}.config: invalid parameter table: {err}") from None
     except Exception as err:

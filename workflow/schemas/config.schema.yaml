@@ -345,6 +345,35 @@ properties:
         description: Coulomb friction coefficient at both feet (constraint III; not given in paper 000).
         unit: '-'
         default: 0.8
+      actuator:
+        type: object
+        description: 'The joint actuator model of the BSB NLPs and checks (constraints I): "lla" (paper 000''s LLA,
+          tables.lla_actuator, its gear ratio fitted to tables.gear_ratio_data), "fixed_ratio" (a motor and a
+          fixed-ratio gearbox at every joint, the row `generation` of tables.es_actuator_generations: speed, motor
+          torque and torque-speed line at the constant ratio, and the structural peak output torque) or "none" (no
+          actuator limits: human passive torques and contact only).'
+        unit: '-'
+        default: {model: lla, stall_torque_scale: 1.0, generation: 1}
+        additionalProperties: false
+        properties:
+          model:
+            enum: [lla, fixed_ratio, none]
+            description: Which actuator model.
+            unit: '-'
+            default: lla
+          stall_torque_scale:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 100
+            description: Multiplies the motor's stall (peak) torque of the lla and fixed_ratio models.
+            unit: '-'
+            default: 1.0
+          generation:
+            type: integer
+            minimum: 0
+            description: 'fixed_ratio: the row (column generation) of tables.es_actuator_generations.'
+            unit: '-'
+            default: 1
       sweep_mesh:
         type: object
         description: 'The mesh of the continuation sweeps (stage bsb): coarse, so that their solves are cheap;

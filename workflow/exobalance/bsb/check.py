@@ -73,7 +73,7 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         fx, fy, mz = tau_full[:3]
         tau = tau_full[3:]
         for j, joint in enumerate(problem.joints):
-            record("actuator_limit", max(joint.limits(problem.lla, q[j], qd[j], tau[j])))
+            record("actuator_limit", max(joint.limits(problem.actuator, q[j], qd[j], tau[j]), default=0.0))
         record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
         record("leading_contact_force", max(-fy, abs(fx) - lim.friction * fy))
         # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would

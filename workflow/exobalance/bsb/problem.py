@@ -29,7 +29,7 @@ from exobalance.bsb.linear_solver import LinearSolver, time_order
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.solve import hard_time_limit
 from exobalance.core import codegen
-from exobalance.mina.actuator import LLA, DHJoint
+from exobalance.mina.actuator import DHJoint
 from exobalance.mina.chain import PlanarChain
 from exobalance.mina.workspace import ContactGeometry, ContactKinematics, heel_up_angle
 
@@ -102,15 +102,15 @@ class BSBProblem:
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "monotone"}
 
-    def __init__(self, chain: PlanarChain, joints: list[DHJoint], lla: LLA, contact: ContactKinematics,
+    def __init__(self, chain: PlanarChain, joints: list[DHJoint], actuator, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
                  margins=None, assembly: str = "compiled", retry_margins=None,
                  linear_solver: LinearSolver | None = None):
         if assembly not in self.ASSEMBLIES:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
-        self.chain, self.joints, self.lla, self.contact = chain, joints, lla, contact
+        self.chain, self.joints, self.actuator, self.contact = chain, joints, actuator, contact
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
-        self._arguments = (chain, joints, lla, contact, geometry, limits, mesh, ipopt_options, margins, assembly,
+        self._arguments = (chain, joints, actuator, contact, geometry, limits, mesh, ipopt_options, margins, assembly,
                            retry_margins)
         self._with_mumps = None
         self.margins = margins or Margins()
@@ -262,7 +262,7 @@ class BSBProblem:
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
         # two-sided rows (-1 <= usage <= 1): half the rows of the six one-sided limits, the same set
-        add(ca.vertcat(*[ca.vertcat(*j.usage(self.lla, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
+        add(ca.vertcat(*[ca.vertcat(*j.usage(self.actuator, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
             -1 + m.actuator_fraction, 1 - m.actuator_fraction)
         add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf,
             wrench_upper)

@@ -13,7 +13,6 @@ from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.problem import BSBProblem, ContactLimits, Margins
 from exobalance.mina import actuator, model, pinocchio_model
-from exobalance.mina.actuator import LLA
 from exobalance.mina.chain import PlanarChain
 from exobalance.mina.workspace import ContactGeometry, ContactKinematics
 
@@ -24,7 +23,7 @@ class Setup:
     workspace and bsb sections; `problem(mode, mesh)` builds one NLP."""
     chain: PlanarChain
     joints: list
-    lla: LLA
+    actuator: object  # the joint actuator model (actuator.joint_actuator)
     geometry: ContactGeometry
     limits: ContactLimits
     pin_model: object
@@ -41,15 +40,14 @@ class Setup:
         params, _, _ = model.build_parameters(tables, config["model"]["fixed_joint_1_deg"],
                                               config["physics"]["gravity_mps2"])
         geometry = ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], config["workspace"]["max_heel_up_deg"])
-        _, lla = actuator.fit_table(tables["gear_ratio_data"], tables["lla_actuator"].iloc[0],
-                                    config["actuator"]["gear_ratio_degree"], "")
+        joint_actuator = actuator.joint_actuator(tables, bsb["actuator"], config["actuator"]["gear_ratio_degree"])
         joints = actuator.dh_joints(tables["dh_joint_map"], tables["lla_joint_map"], tables["passive_torque"])
         limits = ContactLimits(bsb["friction_coefficient"], geometry.heel_a, geometry.toe_b, geometry.patch_c)
         pin_model = pinocchio_model.build_model(params, pinocchio_model.foot_points(
             geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
         tolerances = Tolerances(**bsb["tolerances"])
         retry = bsb["retry_constraint_margin"]
-        return cls(PlanarChain(params), joints, lla, geometry, limits, pin_model, tolerances,
+        return cls(PlanarChain(params), joints, joint_actuator, geometry, limits, pin_model, tolerances,
                    bsb["check_points_per_interval"],
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
                    Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None,
@@ -59,7 +57,7 @@ class Setup:
                 **ipopt_options) -> BSBProblem:
         """The NLP of `mode` on `mesh`, with the config's linear solver unless `linear_solver` is given."""
         contact = ContactKinematics(self.chain, self.geometry, mode)
-        return BSBProblem(self.chain, self.joints, self.lla, contact, self.geometry, self.limits, mesh,
+        return BSBProblem(self.chain, self.joints, self.actuator, contact, self.geometry, self.limits, mesh,
                           {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins,
                           linear_solver or self.linear_solver)
 

@@ -6,6 +6,7 @@ is the fractional excess over the limit (0.1 = 10 % beyond it).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -71,14 +72,92 @@ class LLA:
 
     def limits(self, theta_a, theta_a_dot, tau_a):
         """Eqs. 1-3 as six normalized constraints g <= 0: velocity (1), torque (2), quadrants I/III (3)."""
-        speed, load, both = self.usage(theta_a, theta_a_dot, tau_a)
-        return [speed - 1, -speed - 1, load - 1, -load - 1, both - 1, -both - 1]
+        return normalized_limits(self.usage(theta_a, theta_a_dot, tau_a))
 
     def hexagon(self, theta_a) -> np.ndarray:
         """The six vertices (tau_A, theta_A_dot) of the feasible region at theta_A, counterclockwise."""
         r = self.ratio(theta_a)
         tau, vel = self.torque_max * r, self.omega_max / r
         return np.array([[tau, 0.0], [0.0, vel], [-tau, vel], [-tau, 0.0], [0.0, -vel], [tau, -vel]])
+
+
+def normalized_limits(usage: list) -> list:
+    """Quantities within [-1, 1] as two normalized constraints g <= 0 each (u - 1, -u - 1)."""
+    return [g for u in usage for g in (u - 1, -u - 1)]
+
+
+@dataclass(frozen=True)
+class FixedRatio:
+    """A motor and a fixed-ratio gearbox at the joint (paper 002's actuator generations): the LLA's
+    limits with a constant ratio (eqs. 1-3: speed, motor torque and the torque-speed line) and the
+    output's structural peak torque. The line runs from the motor's peak torque at stall to zero
+    at its no-load speed, taken as the peak output speed times the ratio: the speed the working
+    voltage allows (paper 002: "the motor's velocity output was limited by working voltage")."""
+    gear_ratio: float
+    omega_max: float  # rad/s, motor no-load speed
+    torque_max: float  # Nm, motor peak torque
+    output_torque_max: float  # Nm, structural peak torque at the output
+
+    @classmethod
+    def from_table(cls, row: pd.Series, stall_torque_scale: float = 1.0) -> "FixedRatio":
+        """From a row of tables.es_actuator_generations (ValueError naming a missing column)."""
+        needed = ("transmission_ratio", "motor_peak_torque_Nm", "peak_torque_limit_Nm", "peak_output_speed_rpm")
+        missing = [c for c in needed if pd.isna(row.get(c))]
+        if missing:
+            raise ValueError(f"es_actuator_generations: generation {int(row['generation'])} ({row['device']}) gives no "
+                             f"{', '.join(missing)}: "
+                             f"a fixed-ratio actuator needs {', '.join(needed)}")
+        ratio = float(row["transmission_ratio"])
+        return cls(gear_ratio=ratio, omega_max=float(row["peak_output_speed_rpm"]) * RPM * ratio,
+                   torque_max=float(row["motor_peak_torque_Nm"]) * stall_torque_scale,
+                   output_torque_max=float(row["peak_torque_limit_Nm"]))
+
+    def ratio(self, theta_a):
+        return self.gear_ratio + 0.0 * theta_a
+
+    def usage(self, theta_a, theta_a_dot, tau_a):
+        """Motor speed / no-load speed, motor torque / peak torque, their sum (the torque-speed
+        line) and output torque / structural peak, each within [-1, 1]."""
+        speed = theta_a_dot * self.gear_ratio / self.omega_max
+        load = tau_a / (self.torque_max * self.gear_ratio)
+        return [speed, load, speed + load, tau_a / self.output_torque_max]
+
+    def limits(self, theta_a, theta_a_dot, tau_a):
+        return normalized_limits(self.usage(theta_a, theta_a_dot, tau_a))
+
+
+@dataclass(frozen=True)
+class NoActuatorLimits:
+    """No actuator limits: any joint torque at any speed (human passive torques and contact only),
+    the upper bound every actuator's boundary lies below."""
+
+    def usage(self, theta_a, theta_a_dot, tau_a):
+        return []
+
+    def limits(self, theta_a, theta_a_dot, tau_a):
+        return []
+
+
+ACTUATOR_MODELS = ("lla", "fixed_ratio", "none")
+
+
+def joint_actuator(tables: dict, spec: dict, gear_ratio_degree: int):
+    """The BSB's joint actuator model (config bsb.actuator): 'lla' (paper 000's LLA, its ratio
+    fitted to the gear ratio data), 'fixed_ratio' (the generation's row of
+    es_actuator_generations) or 'none'; the motor's stall (peak) torque times stall_torque_scale."""
+    model, scale = spec["model"], float(spec["stall_torque_scale"])
+    if model == "lla":
+        _, lla = fit_table(tables["gear_ratio_data"], tables["lla_actuator"].iloc[0], gear_ratio_degree, "")
+        return dataclasses.replace(lla, torque_max=lla.torque_max * scale)
+    if model == "fixed_ratio":
+        generations = tables["es_actuator_generations"].set_index("generation", drop=False)
+        if spec["generation"] not in generations.index:
+            raise ValueError(f"bsb.actuator.generation {spec['generation']} is not a row of es_actuator_generations "
+                             f"(generations {sorted(generations.index)})")
+        return FixedRatio.from_table(generations.loc[spec["generation"]], scale)
+    if model == "none":
+        return NoActuatorLimits()
+    raise ValueError(f"bsb.actuator.model must be one of {ACTUATOR_MODELS}, got {model!r}")
 
 
 @dataclass(frozen=True)
@@ -115,13 +194,13 @@ class DHJoint:
         """Eq. 11: tau_A = phi_i(tau_i, theta_i), the robot's share after the passive human torque."""
         return self.act_sign * (self.sign * tau - self.passive_torque(theta))
 
-    def limits(self, lla: LLA, theta, theta_dot, tau):
-        """Eqs. 9, 12, 13 as six normalized constraints g <= 0 in DH joint space."""
-        return lla.limits(*self._actuator_state(theta, theta_dot, tau))
+    def limits(self, actuator, theta, theta_dot, tau):
+        """Eqs. 9, 12, 13 as normalized constraints g <= 0 in DH joint space (six for the LLA)."""
+        return actuator.limits(*self._actuator_state(theta, theta_dot, tau))
 
-    def usage(self, lla: LLA, theta, theta_dot, tau):
-        """Eqs. 9, 12, 13 as three quantities within [-1, 1] (LLA.usage) in DH joint space."""
-        return lla.usage(*self._actuator_state(theta, theta_dot, tau))
+    def usage(self, actuator, theta, theta_dot, tau):
+        """Eqs. 9, 12, 13 as quantities within [-1, 1] (the actuator's usage) in DH joint space."""
+        return actuator.usage(*self._actuator_state(theta, theta_dot, tau))
 
     def _actuator_state(self, theta, theta_dot, tau):
         return self.to_actuator(theta), self.to_actuator_rate(theta_dot), self.actuator_torque(tau, theta)
