@@ -20,12 +20,13 @@ def main(smk):
     limits = {mode: summary.loc[(summary["mode"] == mode) & summary["quantity"].isin(
         ["workspace_x_min", "workspace_x_max"]), "value"].tolist() for mode in results}
     sweep_envs = {mode: bsb_summary.envelope(results[mode], y, "sweep_") for mode in results}
+    binding = pd.concat([bsb_summary.binding_limits(results[mode]) for mode in results], ignore_index=True)
     stage.write_outputs(
         smk, tables={"summary": summary, "gait": bsb_summary.gait_against_bsb(com, envs), "paper": paper,
-                     "starts": starts, "start_summary": bsb_summary.start_summary(starts)},
+                     "starts": starts, "start_summary": bsb_summary.start_summary(starts), "binding": binding},
         texts={"paper_markdown": compare.to_markdown(paper)},
         figures={"fig11": figures.bsb_state_space(envs, limits, geometry, sweep_envs),
-                 "fig12": figures.gait_against_bsb(envs, com)})
+                 "fig12": figures.gait_against_bsb(envs, com), "binding": figures.binding_limits(binding)})
 
 
 if __name__ == "__main__":

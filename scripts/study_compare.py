@@ -2,6 +2,7 @@
 the nesting of looser and tighter variants) and its figure."""
 import pandas as pd
 from exobalance.bsb import study
+from exobalance.bsb import summary as bsb_summary
 from exobalance.core import figures, stage
 
 
@@ -16,8 +17,10 @@ def main(smk):
     against = study.against(envelope, paper[0]) if paper else envelope.iloc[:0]
     tighter = {name: v["tighter"] for name, v in spec["variants"].items() if v.get("tighter")}
     nesting = study.looser_below_tighter(envelope, tighter)
+    binding = pd.concat([bsb_summary.binding_limits(pd.concat(f, ignore_index=True)).assign(variant=v)
+                         for v, f in frames.items()], ignore_index=True)
     stage.write_outputs(smk, tables={"envelopes": envelope, "ranges": study.ranges(envelope),
-                                     "against_paper": against, "nesting": nesting},
+                                     "against_paper": against, "nesting": nesting, "binding": binding},
                         figures={"figure": figures.study_boundaries(envelope, spec["title"])})
 
 

@@ -12,6 +12,7 @@ from conftest import CONFIG, toe_off_pose
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import method as bsb_method
+from exobalance.bsb.results import sensitivity_columns
 from exobalance.bsb.solve import stored_candidate
 from exobalance.mina import actuator
 from exobalance.mina import pinocchio_model as pm
@@ -339,7 +340,7 @@ def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
     reach = np.array([_upright_near(planar_chain, contact, points[0])] * 2)
     results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
     table = bsb.result_rows(problem, points, "forward", results, 10)
-    assert list(table.columns) == bsb.RESULT_COLUMNS and len(table) == 2
+    assert list(table.columns) == bsb.RESULT_COLUMNS + list(sensitivity_columns(problem).values()) and len(table) == 2
     assert table.loc[1, "status"] == "no_balanced_state" and np.isnan(table.loc[1, "v_extreme_mps"])
     assert (table["intervals"] == SMALL.intervals).all() and (table["horizon_s"] == SMALL.horizon).all()
     trajectories = bsb.trajectory_rows(problem, points, "forward", results)
@@ -468,7 +469,8 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     assert results[1]["attempts"][0]["start"] == "neighbour" and results[1]["status"] == "no_balanced_state"
     assert results[2] is None
     table = bsb.refined_rows(problem, points, "forward", results, 20, sweep_rows)
-    assert list(table.columns) == bsb.RESULT_COLUMNS + ["refined"] + [f"sweep_{c}" for c in bsb.SWEEP_COLUMNS]
+    assert list(table.columns) == (bsb.RESULT_COLUMNS + list(sensitivity_columns(problem).values()) + ["refined"]
+                                   + [f"sweep_{c}" for c in bsb.SWEEP_COLUMNS])
     assert list(table["refined"]) == [True, True, False]
     assert list(table["intervals"]) == [refined.intervals] * 2 + [SWEEP.intervals]  # each row's own mesh
     assert table.loc[2, ["iterations", "starts", "best_start"]].tolist() == sweep_rows.loc[2, ["iterations", "starts", "best_start"]].tolist()
@@ -633,12 +635,13 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
                  "final_vertical_reaction_N": 1124.9, "v_check_mps": v + 1e-6}
         return {"status": "balanced", "v_extreme_mps": v, "x": solutions[i] * (2.0 if name == "static" else 1.0),
                 "check": check, "best_start": name, "starts": 1, "iterations": 10 + i, "solve_s": 0.25,
-                "attempts": [_attempt(name, "Solve_Succeeded", 10 + i, v)]}
+                "attempts": [_attempt(name, "Solve_Succeeded", 10 + i, v)], "limit_sensitivity": {"friction": 0.01 * i}}
 
     monkeypatch.setattr(bsb_method, "solve_point", solve_point)
     monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point:
                         solutions[round(point[0] / 0.02)] if sweep_status[round(point[0] / 0.02)] == "balanced" else None)
-    problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, contact=_Stub(mode="single"), double=False)
+    problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, contact=_Stub(mode="single"), double=False,
+                    limit_names=["friction"])
     nlps, setup = bsb.RefineNLPs(problem, problem), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
     sweep_rows = pd.DataFrame({"com_x_m": points[:, 0], "com_y_m": points[:, 1], "status": sweep_status,
@@ -697,3 +700,32 @@ def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actu
     loose = bsb.solve_point(free, pin_model, point, -1.0, [("tighter", tight["x"], None)], TOLERANCES, 10)
     best = bsb.better_result(loose, candidate, -1.0)
     assert -best["v_extreme_mps"] >= -tight["v_extreme_mps"]
+
+
+def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts, planar_chain):
+    """d v_extreme / d ln(limit) by the envelope theorem (the optimum's multipliers, no extra solve)
+    against central differences of re-solves with the limit scaled by 1 +- 1 % (X = 0.00 m
+    backward, balanced through the retry: its NLP's bounds), for the limits that bind most, and
+    zero where a limit does not bind."""
+    geometry, problem, pin_model, contact = parts
+    margins = bsb.Margins.of(TOLERANCES, 15.0)
+
+    def nlp(**scales):
+        return bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+                              retry_margins=margins, limit_scales=scales)
+
+    point = np.array([0.0, 0.98])
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    nominal = nlp()
+    result = bsb.solve_point(nominal, pin_model, point, -1.0, start, TOLERANCES, 10)
+    assert result["status"] == "balanced" and result["best_start"] == "retry"
+    sensitivity = result["limit_sensitivity"]
+    assert set(sensitivity) == set(nominal.limit_names)
+    ranked = sorted(sensitivity, key=lambda name: -abs(sensitivity[name]))
+    assert abs(sensitivity[ranked[0]]) > 1e-3  # something binds
+    for name in [*ranked[:3], ranked[-1]]:
+        v = [nlp(**{name: factor}).solve(point, -1.0, result["x"], result["multipliers"], retry=True)
+             for factor in (1.01, 0.99)]
+        assert all(r["success"] for r in v)
+        finite_difference = (v[0]["v"] - v[1]["v"]) / (np.log(1.01) - np.log(0.99))
+        assert finite_difference == pytest.approx(sensitivity[name], rel=0.1, abs=1e-4), name

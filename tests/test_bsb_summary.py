@@ -153,3 +153,17 @@ def test_the_results_page_shows_a_smaller_boundary_as_a_negative_change_in_both_
     table = results_page.convergence(pd.DataFrame(rows)).set_index("mesh")
     assert table.loc["coarse", "single X = 0.00 m forward"] == "0.400 (-20.0 %)"
     assert table.loc["coarse", "single X = 0.00 m backward"] == "-0.200 (-20.0 %)"
+
+
+def test_binding_limits_rank_each_points_limits_by_their_sensitivity():
+    rows = pd.DataFrame({"mode": "single", "direction": ["forward", "forward", "backward"], "com_x_m": [0.0, 0.02, 0.0],
+                         "com_y_m": 1.0, "status": ["balanced", "balanced", "solver_failure"],
+                         "v_extreme_mps": [0.8, 0.7, np.nan], "dv_dln_toe_cop_mps": [0.3, 0.0, np.nan],
+                         "dv_dln_torque_right_hip_mps": [0.1, -0.05, np.nan], "dv_dln_friction_mps": [0.0, 0.0, np.nan]})
+    table = bsb_summary.binding_limits(rows)
+    assert len(table) == 2 * 3  # balanced points only, one row per limit
+    first = table[table["com_x_m"] == 0.0].set_index("limit")
+    assert first.loc["toe_cop", "rank"] == 1 and first.loc["torque_right_hip", "rank"] == 2
+    assert first["share"].to_dict() == pytest.approx({"toe_cop": 0.75, "torque_right_hip": 0.25, "friction": 0.0})
+    second = table[table["com_x_m"] == 0.02].set_index("limit")
+    assert second.loc["torque_right_hip", "rank"] == 1 and second.loc["torque_right_hip", "share"] == 1.0

@@ -42,7 +42,7 @@ STAGE_OUTPUTS = {
     "bsb_table": [f"results/bsb/{mode}{kind}.parquet" for mode in ("single", "double") for kind in ("", "_trajectories")],
     "bsb_summary": ["results/bsb/summary.parquet", "results/bsb/gait_inside.parquet",
                     "results/bsb/paper_vs_ours.parquet", "results/bsb/starts.parquet",
-                    "results/bsb/start_summary.parquet"],
+                    "results/bsb/start_summary.parquet", "results/bsb/binding_limits.parquet"],
     "bsb_convergence_point": ["results/bsb/convergence_0.parquet", "results/bsb/convergence_0_starts.parquet"],
     "bsb_convergence": ["results/bsb/convergence.parquet", "results/bsb/convergence_starts.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
@@ -53,7 +53,7 @@ STAGE_OUTPUTS = {
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
 FIGURES = ["fig03_actuator_limits", "fig09_workspaces", "fig10_joint_trajectories", "fig11_bsb", "fig12_gait_bsb",
-           "bsb_convergence", "fig13_nominal_gait", "fig14_phase_portraits", "fig15_metabolic_cost",
+           "bsb_convergence", "bsb_binding_limits", "fig13_nominal_gait", "fig14_phase_portraits", "fig15_metabolic_cost",
            "fig18_pe_shaping_torques"]
 
 

@@ -156,6 +156,7 @@ rule study_compare:
         ranges="results/studies/{study}/ranges.parquet",
         against_paper="results/studies/{study}/against_paper.parquet",
         nesting="results/studies/{study}/nesting.parquet",
+        binding="results/studies/{study}/binding_limits.parquet",
         figure_pdf="results/studies/{study}/bsb.pdf",
         figure_png="results/studies/{study}/bsb.png",
         manifest="results/studies/{study}/MANIFEST.study.sha256",

@@ -60,6 +60,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         worst[name] = max(worst[name], float(value))
 
     lower, upper = chain.params.lower, chain.params.upper
+    scales = problem.limit_scales  # the NLP's limits: the model's times these
+    friction, heel_a, toe_b = lim.friction * scales["friction"], lim.heel_a * scales["heel_cop"], lim.toe_b * scales["toe_cop"]
     for k in range(len(t)):
         q, qd, qdd, w = Q[k], Qd[k], Qdd[k], W[k]
         qf = pm.full_configuration(q)
@@ -73,12 +75,15 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         fx, fy, mz = tau_full[:3]
         tau = tau_full[3:]
         for j, joint in enumerate(problem.joints):
-            record("actuator_limit", max(joint.limits(problem.actuator, q[j], qd[j], tau[j]), default=0.0))
+            theta_a, rate, tau_a = joint.actuator_state(q[j], qd[j], tau[j])
+            if f"torque_{joint.name}" in scales:
+                rate, tau_a = rate / scales[f"speed_{joint.name}"], tau_a / scales[f"torque_{joint.name}"]
+            record("actuator_limit", max(problem.actuator.limits(theta_a, rate, tau_a), default=0.0))
         record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
-        record("leading_contact_force", max(-fy, abs(fx) - lim.friction * fy))
+        record("leading_contact_force", max(-fy, abs(fx) - friction * fy))
         # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would
         # lack (Nm), well defined also when the foot carries almost no load
-        record("leading_cop", max(mz - lim.toe_b * fy, -lim.heel_a * fy - mz))
+        record("leading_cop", max(mz - toe_b * fy, -heel_a * fy - mz))
         heights = [data.oMf[b].translation[1] for b in bodies]
         heights += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
         heights += [data.oMf[f].translation[1] for f in clearance]
@@ -88,8 +93,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             record("trailing_pin", np.abs(pin_error).max())
             pitch = heel_up_angle(np.sum(q) + chain.params.fixed_joint_1_rad)
             record("trailing_pitch", max(-pitch, pitch - geometry.max_heel_up))
-            record("trailing_contact_force", max(-w[1], abs(w[0]) - lim.friction * w[1]))
-            record("trailing_cop", max(w[2] - lim.patch_c * w[1], -w[2]))
+            record("trailing_contact_force", max(-w[1], abs(w[0]) - friction * w[1]))
+            record("trailing_cop", max(w[2] - lim.patch_c * scales["trailing_patch_cop"] * w[1], -w[2]))
     final_fy = float(fy + W[-1][1])  # leading plus trailing vertical reaction at t_f
     com0 = pin.centerOfMass(pin_model, data, pm.full_configuration(Q[0]), pm.full_velocity(Qd[0]))
     record("initial_com", np.abs(com0[:2] - np.asarray(point)).max())

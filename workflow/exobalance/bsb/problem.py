@@ -85,6 +85,23 @@ def closed_chain(chain: PlanarChain, geometry: ContactGeometry) -> ca.Function:
     return ca.Function("closed_chain", [u], [q])
 
 
+def limit_names(joints: list[DHJoint], actuator, mode: str) -> list[str]:
+    """The limits of an NLP that limit_scales and limit_sensitivities name: each joint's actuator
+    torque and speed limit (if the actuator has limits), the friction coefficient (both feet), the
+    leading foot's COP limits behind (heel) and ahead of the ankle (toe) and in double contact the
+    trailing toe patch's length."""
+    names = []
+    if actuator.usage(0.0, 0.0, 0.0):
+        names += [f"{kind}_{j.name}" for kind in ("torque", "speed") for j in joints]
+    names += ["friction", "heel_cop", "toe_cop"]
+    return names + (["trailing_patch_cop"] if mode == "double" else [])
+
+
+def _divided(value, factor):
+    """value / factor, and value itself for a factor of exactly 1 (the nominal NLP keeps its graph)."""
+    return value if isinstance(factor, float) and factor == 1.0 else value / factor
+
+
 class BSBProblem:
     """The NLP of one contact mode and mesh, built once; grid point and direction are parameters.
     The splines are over the mode's independent coordinates u: the six DH angles in single contact,
@@ -105,13 +122,19 @@ class BSBProblem:
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], actuator, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
                  margins=None, assembly: str = "compiled", retry_margins=None,
-                 linear_solver: LinearSolver | None = None):
+                 linear_solver: LinearSolver | None = None, limit_scales: dict | None = None):
         if assembly not in self.ASSEMBLIES:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.actuator, self.contact = chain, joints, actuator, contact
         self.geometry, self.limits, self.mesh = geometry, limits, mesh
         self._arguments = (chain, joints, actuator, contact, geometry, limits, mesh, ipopt_options, margins, assembly,
                            retry_margins)
+        self.limit_names = limit_names(joints, actuator, contact.mode)
+        unknown = sorted(set(limit_scales or {}) - set(self.limit_names))
+        if unknown:
+            raise ValueError(f"limit_scales: unknown limits {unknown} (known: {self.limit_names})")
+        self.limit_scales = {name: float((limit_scales or {}).get(name, 1.0)) for name in self.limit_names}
+        self._sensitivity = None
         self._with_mumps = None
         self.margins = margins or Margins()
         self.double = contact.mode == "double"
@@ -152,7 +175,8 @@ class BSBProblem:
     def with_mumps(self) -> "BSBProblem":
         """The same NLP solved with MUMPS (built on first use, then kept; the same hard time limit)."""
         if self._with_mumps is None:
-            self._with_mumps = BSBProblem(*self._arguments, linear_solver=LinearSolver("mumps"))
+            self._with_mumps = BSBProblem(*self._arguments, linear_solver=LinearSolver("mumps"),
+                                          limit_scales=self.limit_scales)
             self._with_mumps.hard_time_limit = self.hard_time_limit
         return self._with_mumps
 
@@ -242,11 +266,18 @@ class BSBProblem:
         qdd = ca.jtimes(qd, u, ud) + ca.jtimes(q, u, udd)
         return ca.Function("lift", [u, ud, udd], [q, qd, qdd])
 
-    def _point_constraints(self, m: Margins):
+    def _point_constraints(self, m: Margins, relative=None):
         """g(z) at one collocation point, with its bounds `m` inside the limits: actuator limits,
         leading foot unilateral / friction / COP, body heights, and in double contact the limits of
-        the dependent left leg joints and the trailing wrench's. Forces are scaled by the weight."""
+        the dependent left leg joints and the trailing wrench's. Forces are scaled by the weight.
+        The limits are the model's times limit_scales; `relative` (an SX vector over limit_names):
+        g(z, relative) with every limit times its entry as well (for limit_sensitivities)."""
         z = ca.SX.sym("z", self.n_z)
+
+        def scale(name):
+            factor = self.limit_scales[name]
+            return factor if relative is None else factor * relative[self.limit_names.index(name)]
+
         u, ud, udd, w = self._split(z)  # w: trailing force X, Y (N) at the metatarsal point, moment about it (Nm)
         q, qd, qdd = self.lift(u, ud, udd)
         g, lo, hi = [], [], []
@@ -262,23 +293,48 @@ class BSBProblem:
         local = ca.DM(self.geometry.metatarsal_local)
         tau, wrench = self.chain.inverse_dynamics(q, qd, qdd, w[:2], local, w[2])
         # two-sided rows (-1 <= usage <= 1): half the rows of the six one-sided limits, the same set
-        add(ca.vertcat(*[ca.vertcat(*j.usage(self.actuator, q[k], qd[k], tau[k])) for k, j in enumerate(self.joints)]),
-            -1 + m.actuator_fraction, 1 - m.actuator_fraction)
-        add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a, self.limits.toe_b), -np.inf,
-            wrench_upper)
+        usage = []
+        for k, j in enumerate(self.joints):
+            theta_a, rate, tau_a = j.actuator_state(q[k], qd[k], tau[k])
+            if f"torque_{j.name}" in self.limit_names:  # a limit of 2 is half as much usage
+                rate, tau_a = _divided(rate, scale(f"speed_{j.name}")), _divided(tau_a, scale(f"torque_{j.name}"))
+            usage += self.actuator.usage(theta_a, rate, tau_a)
+        add(ca.vertcat(*usage), -1 + m.actuator_fraction, 1 - m.actuator_fraction)
+        friction = self.limits.friction * scale("friction")
+        add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a * scale("heel_cop"),
+                              self.limits.toe_b * scale("toe_cop"), friction), -np.inf, wrench_upper)
         # body points above the ground (workspace.CLEARANCE_FOOT_POINTS: the swing foot plate in single contact)
         add(self.contact.heights(q, 0.0), m.length_m, np.inf)
         if self.double:
             add(q[3:], self.chain.params.lower[3:] + m.angle_rad, self.chain.params.upper[3:] - m.angle_rad)
             # the moment about the metatarsal point of a ground force with its COP on the toe patch
-            add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c), -np.inf, wrench_upper)
-        function = ca.Function("point_constraints", [z], [ca.vertcat(*g)])
+            add(self._foot_wrench(w[0], w[1], w[2], 0.0, self.limits.patch_c * scale("trailing_patch_cop"), friction),
+                -np.inf, wrench_upper)
+        inputs = [z] if relative is None else [z, relative]
+        function = ca.Function("point_constraints", inputs, [ca.vertcat(*g)])
         return function, np.array(lo), np.array(hi)
 
-    def _foot_wrench(self, fx, fy, moment, cop_min, cop_max):
+    def limit_sensitivities(self, x: np.ndarray, lam_g, direction: float) -> dict[str, float]:
+        """d v_extreme / d ln(limit) at the optimum x with its constraint multipliers lam_g, for each
+        of limit_names (m/s for a 100 % larger limit; 0: the limit does not bind): by the envelope
+        theorem d f* / d s = lam_g' dg/ds, no extra solve; v = -d f."""
+        n_points = self.collocation.shape[0] // self.n_z
+        if self._sensitivity is None:
+            z, relative = ca.SX.sym("z", self.n_z), ca.SX.sym("s", len(self.limit_names))
+            lam = ca.SX.sym("lam", len(self.lbg_point))
+            g = self._point_constraints(self.margins, relative)[0](z, relative)
+            self._sensitivity = ca.Function("limit_sensitivity", [z, lam, relative],
+                                            [ca.jacobian(g, relative).T @ lam]).map(n_points)
+        Z = np.reshape(np.asarray(self.collocation @ x).ravel(), (n_points, self.n_z)).T
+        lam_points = np.asarray(lam_g).ravel()[self.boundary.numel_out(1):]
+        per_point = self._sensitivity(Z, lam_points.reshape(n_points, -1).T, np.ones(len(self.limit_names)))
+        total = -direction * np.asarray(per_point).sum(axis=1)
+        return dict(zip(self.limit_names, map(float, total)))
+
+    def _foot_wrench(self, fx, fy, moment, cop_min, cop_max, mu):
         """Unilateral, friction cone and COP in [cop_min, cop_max] as g <= 0, scaled by the weight.
         `moment` is about the point from which the COP is measured: COP = moment / fy."""
-        mu, W = self.limits.friction, self.weight
+        W = self.weight
         return ca.vertcat(-fy, fx - mu * fy, -fx - mu * fy, moment - cop_max * fy, cop_min * fy - moment) / W
 
     def coordinates(self, q: np.ndarray) -> np.ndarray:

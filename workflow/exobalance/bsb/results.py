@@ -4,6 +4,8 @@ back as starts.
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 
@@ -21,8 +23,10 @@ def result_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, re
                 check_points_per_interval: int) -> pd.DataFrame:
     """One row per point: outcome, extreme velocity, check, work and mesh (RESULT_COLUMNS)."""
     mesh, rows = problem.mesh, []
+    sensitivities = sensitivity_columns(problem)
     for point, r in zip(points, results):
         c = r["check"] or {}
+        sensitivity = r.get("limit_sensitivity") or {}
         rows.append({"mode": problem.contact.mode, "direction": direction_name, "com_x_m": point[0],
                      "com_y_m": point[1], "status": r["status"], "v_extreme_mps": r["v_extreme_mps"],
                      "max_violation": c.get("max_violation", np.nan), "worst_category": c.get("worst_category", ""),
@@ -31,8 +35,16 @@ def result_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, re
                      "solve_s": r["solve_s"], "starts": r["starts"], "best_start": r["best_start"],
                      "horizon_s": mesh.horizon, "intervals": mesh.intervals,
                      "points_per_interval": mesh.points_per_interval, "grading": mesh.grading,
-                     "check_points_per_interval": check_points_per_interval})
-    return pd.DataFrame(rows, columns=RESULT_COLUMNS)
+                     "check_points_per_interval": check_points_per_interval,
+                     **{column: sensitivity.get(name, np.nan) for name, column in sensitivities.items()}})
+    return pd.DataFrame(rows, columns=[*RESULT_COLUMNS, *sensitivities.values()])
+
+
+def sensitivity_columns(problem: BSBProblem) -> dict[str, str]:
+    """limit name -> its column of the result tables: d v_extreme / d ln(limit) (m/s) of the point's
+    value, from its solve's multipliers (BSBProblem.limit_sensitivities); NaN where the value is not
+    a solve's (a stored solution checked again) or the point is not balanced."""
+    return {name: f"dv_dln_{name}_mps" for name in problem.limit_names}
 
 
 def trajectory_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict]) -> pd.DataFrame:
@@ -68,7 +80,7 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
     refined = result_rows(problem, points[done], direction_name, [r for r in results if r is not None],
                           check_points_per_interval)
     parts = [part.assign(refined=flag, order=np.flatnonzero(done == flag))
-             for part, flag in ((refined, True), (sweep.loc[~done, RESULT_COLUMNS], False)) if len(part)]
+             for part, flag in ((refined, True), (sweep.loc[~done].reindex(columns=refined.columns), False)) if len(part)]
     table = pd.concat(parts or [refined.assign(refined=True, order=0)]).sort_values("order")
     table = table.drop(columns="order").reset_index(drop=True)
     for column in SWEEP_COLUMNS:
@@ -108,8 +120,10 @@ def first_step_table(points: np.ndarray, results: list[dict | None]) -> pd.DataF
             check = r["check"] or {}
             rows.append({"com_x_m": point[0], "com_y_m": point[1], **{k: r[k] for k in FIRST_STEP_FIELDS},
                          "x": None if r["x"] is None else np.asarray(r["x"], float).tolist(),
+                         "limit_sensitivity": json.dumps(r.get("limit_sensitivity") or {}),
                          "checked": bool(check), **{f"check_{k}": check.get(k) for k in CHECK_FIELDS}})
-    columns = ["com_x_m", "com_y_m", *FIRST_STEP_FIELDS, "x", "checked", *(f"check_{k}" for k in CHECK_FIELDS)]
+    columns = ["com_x_m", "com_y_m", *FIRST_STEP_FIELDS, "x", "limit_sensitivity", "checked",
+               *(f"check_{k}" for k in CHECK_FIELDS)]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -128,6 +142,7 @@ def first_step_results(table: pd.DataFrame, start_table: pd.DataFrame, points: n
         x = None if row["x"] is None else np.asarray(row["x"], float)
         at_point = np.isclose(start_table["com_x_m"], row["com_x_m"]) & np.isclose(start_table["com_y_m"], row["com_y_m"])
         results[row["index"]] = {**{k: row[k] for k in FIRST_STEP_FIELDS}, "x": x, "check": check,
+                                 "limit_sensitivity": json.loads(row["limit_sensitivity"]),
                                  "attempts": starts.attempts(start_table[at_point])}
     return results
 

@@ -116,7 +116,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
               "attempts": [record(a) for a in attempts]}
     if best is not None:
         return {**work, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
-                "x": best["x"], "multipliers": best["multipliers"], "check": best["check"]}
+                "x": best["x"], "multipliers": best["multipliers"], "check": best["check"],
+                "limit_sensitivity": problem.limit_sensitivities(best["x"], best["multipliers"][1], direction)}
     infeasible = all(a["return_status"] in INFEASIBLE for a in attempts)
     checked = [a for a in attempts if "check" in a]
     closest = min(checked, key=lambda a: a["check"]["max_violation"]) if checked else None
@@ -149,5 +150,5 @@ def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float,
     attempt = record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v, "check": result_check,
                       "solve_s": seconds})
     return {"status": "balanced" if balanced else "solver_failure", "v_extreme_mps": v if balanced else np.nan,
-            "best_start": name, "x": x, "multipliers": None, "check": result_check, "starts": 1,
+            "best_start": name, "x": x, "multipliers": None, "limit_sensitivity": {}, "check": result_check, "starts": 1,
             "iterations": 0, "solve_s": seconds, "attempts": [attempt]}

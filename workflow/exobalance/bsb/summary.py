@@ -160,3 +160,24 @@ def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float
     row["agrees"] = bool(outside <= 1e-6)
     rows.append(row)
     return pd.DataFrame(rows, columns=COLUMNS)
+
+
+SENSITIVITY_PREFIX, SENSITIVITY_SUFFIX = "dv_dln_", "_mps"
+
+
+def binding_limits(results: pd.DataFrame) -> pd.DataFrame:
+    """Which limit holds the boundary where (from a result table's dv_dln_<limit>_mps columns): one
+    row per balanced point, direction and limit with d v_extreme / d ln(limit) (m/s for a 100 %
+    larger limit; d * that is >= 0 where the limit binds), its rank at the point by |value| (1:
+    the limit that binds most) and its share of the point's total |value|."""
+    columns = [c for c in results.columns if c.startswith(SENSITIVITY_PREFIX) and c.endswith(SENSITIVITY_SUFFIX)]
+    keys = ["mode", "direction", "com_x_m", "com_y_m"]
+    balanced = results[(results["status"] == "balanced") & results[columns].notna().any(axis=1)]
+    long = balanced.melt(id_vars=[*keys, "v_extreme_mps"], value_vars=columns, var_name="limit",
+                         value_name="dv_dln_limit_mps")
+    long["limit"] = long["limit"].str.removeprefix(SENSITIVITY_PREFIX).str.removesuffix(SENSITIVITY_SUFFIX)
+    size = long["dv_dln_limit_mps"].abs()
+    long["rank"] = size.groupby([long[k] for k in keys]).rank(ascending=False, method="first").astype(int)
+    total = size.groupby([long[k] for k in keys]).transform("sum")
+    long["share"] = np.where(total > 0, size / total, np.nan)
+    return long.sort_values([*keys, "rank"]).reset_index(drop=True)

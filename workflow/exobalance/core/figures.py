@@ -192,6 +192,35 @@ def study_boundaries(envelope, title: str) -> plt.Figure:
     return fig
 
 
+def binding_limits(table, title: str = "which limit holds the boundary") -> plt.Figure:
+    """Per contact mode and direction, along the row: the share of each limit in the total
+    |d v_extreme / d ln(limit)| at every balanced point (stage bsb_summary's binding_limits table),
+    as stacked bars; the limits that never reach 5 % of a point's total are summed as "other"."""
+    modes = [m for m in ("single", "double") if m in set(table["mode"])]
+    fig, axes = plt.subplots(len(modes), 2, figsize=(13, 3.8 * len(modes)), sharey=True, squeeze=False)
+    shown = sorted(set(table.loc[table["share"] >= 0.05, "limit"]))
+    colors = dict(zip(shown, plt.get_cmap("tab20").colors))
+    for row, mode in zip(axes, modes):
+        for ax, direction in zip(row, ("forward", "backward")):
+            part = table[(table["mode"] == mode) & (table["direction"] == direction)]
+            part = part.assign(limit=np.where(part["limit"].isin(shown), part["limit"], "other"))
+            shares = part.pivot_table(index="com_x_m", columns="limit", values="share", aggfunc="sum").fillna(0.0)
+            bottom = np.zeros(len(shares))
+            width = 0.8 * np.min(np.diff(shares.index)) if len(shares) > 1 else 0.01
+            for limit in [*shown, "other"]:
+                if limit in shares:
+                    ax.bar(shares.index, shares[limit], width, bottom=bottom, color=colors.get(limit, "0.7"),
+                           label=limit.replace("_", " "))
+                    bottom += shares[limit].to_numpy()
+            ax.set(title=f"{BSB_STYLES[mode][1]}, {direction}", xlabel="COM X (m)", ylim=(0, 1))
+        row[0].set_ylabel("share of |dv / d ln(limit)|")
+    handles = {h.get_label(): h for ax in axes.ravel() for h in ax.get_legend_handles_labels()[0]}
+    fig.legend(handles.values(), handles.keys(), loc="lower center", ncol=6, fontsize=7, frameon=False)
+    fig.suptitle(title)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    return fig
+
+
 def gait_against_bsb(envs: dict, com) -> plt.Figure:
     """Figure 12: the gait's COM state trajectory, transfer against the double contact BSB and
     swing against the single contact BSB, with each phase's start and end."""

@@ -176,6 +176,10 @@ class DHJoint:
     act_offset: float  # rad
     passive: tuple[float, float, float, float]  # B1, k1, B2, k2 of Table 1
 
+    @property
+    def name(self) -> str:
+        return f"{self.side}_{self.anatomical_joint}"
+
     def anatomical(self, theta):
         return self.sign * theta + self.offset
 
@@ -196,13 +200,14 @@ class DHJoint:
 
     def limits(self, actuator, theta, theta_dot, tau):
         """Eqs. 9, 12, 13 as normalized constraints g <= 0 in DH joint space (six for the LLA)."""
-        return actuator.limits(*self._actuator_state(theta, theta_dot, tau))
+        return actuator.limits(*self.actuator_state(theta, theta_dot, tau))
 
     def usage(self, actuator, theta, theta_dot, tau):
         """Eqs. 9, 12, 13 as quantities within [-1, 1] (the actuator's usage) in DH joint space."""
-        return actuator.usage(*self._actuator_state(theta, theta_dot, tau))
+        return actuator.usage(*self.actuator_state(theta, theta_dot, tau))
 
-    def _actuator_state(self, theta, theta_dot, tau):
+    def actuator_state(self, theta, theta_dot, tau):
+        """(theta_A, theta_A rate, tau_A) in actuator space."""
         return self.to_actuator(theta), self.to_actuator_rate(theta_dot), self.actuator_torque(tau, theta)
 
     def torque_bounds(self, lla: LLA, theta):
