@@ -19,8 +19,12 @@ def main(smk):
     nesting = study.looser_below_tighter(envelope, tighter)
     binding = pd.concat([bsb_summary.binding_limits(pd.concat(f, ignore_index=True)).assign(variant=v)
                          for v, f in frames.items()], ignore_index=True)
+    com = pd.read_parquet(smk.input.com)
+    gait = pd.concat([bsb_summary.gait_against_rows(com, {t["mode"].iloc[0]: t for t in f}).assign(variant=v)
+                      for v, f in frames.items()], ignore_index=True)
     stage.write_outputs(smk, tables={"envelopes": envelope, "ranges": study.ranges(envelope),
-                                     "against_paper": against, "nesting": nesting, "binding": binding},
+                                     "against_paper": against, "nesting": nesting, "binding": binding,
+                                     "gait": gait},
                         figures={"figure": figures.study_boundaries(envelope, spec["title"])})
 
 

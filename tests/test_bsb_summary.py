@@ -167,3 +167,18 @@ def test_binding_limits_rank_each_points_limits_by_their_sensitivity():
     assert first["share"].to_dict() == pytest.approx({"toe_cop": 0.75, "torque_right_hip": 0.25, "friction": 0.0})
     second = table[table["com_x_m"] == 0.02].set_index("limit")
     assert second.loc["torque_right_hip", "rank"] == 1 and second.loc["torque_right_hip", "share"] == 1.0
+
+
+def test_a_com_state_is_tested_against_the_boundary_interpolated_between_the_rows_around_it():
+    """Row 0.90 m: |v| <= 1 m/s, row 1.00 m: |v| <= 0.5 m/s, both over X in [-0.1, 0.1] m: at
+    Y = 0.95 m the bound is 0.75 m/s; outside the rows' Y or X nothing is inside."""
+    def env(limit):
+        return pd.DataFrame({"com_x_m": [-0.1, 0.1], "v_forward_mps": [limit] * 2, "v_backward_mps": [-limit] * 2,
+                             "balanced": True})
+    envs = {0.90: env(1.0), 1.00: env(0.5)}
+    x = np.array([0.0, 0.0, 0.0, 0.0, 0.2, 0.05])
+    y = np.array([0.95, 0.95, 0.95, 1.05, 0.95, 0.90])
+    v = np.array([0.74, 0.76, -0.74, 0.1, 0.1, -0.99])
+    ok, tested = bsb_summary.inside_between_rows(envs, x, y, v)
+    assert ok.tolist() == [True, False, True, False, False, True]
+    assert tested.tolist() == [True, True, True, False, True, True]

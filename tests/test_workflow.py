@@ -545,16 +545,18 @@ STUDY_SMOKE = """bsb:
 studies:
   friction: {modes: [single]}
   actuators: {modes: [single]}
+  heights: {modes: [single], rows_m: [0.95, 1.0]}
 """
-STUDIES = ("friction", "actuators")
+STUDIES = ("friction", "actuators", "heights")
 
 
 @pytest.fixture(scope="module")
 def study_run(smoke_run, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("study")
     workdir = copy_repo(tmp / "repo")
-    shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
-    snakemake(workdir, "results/workspace/MANIFEST.single.sha256", "--touch")
+    for stage in ("workspace", "gait"):
+        shutil.copytree(smoke_run / "results" / stage, workdir / "results" / stage)
+    snakemake(workdir, "results/workspace/MANIFEST.single.sha256", "results/gait/MANIFEST.sha256", "--touch")
     configs = [*(f"config/studies/{s}.yaml" for s in STUDIES), config_file(tmp, STUDY_SMOKE)]
     snakemake(workdir, *(f"results/studies/{s}/MANIFEST.study.sha256" for s in STUDIES), configs=configs)
     return workdir
@@ -628,3 +630,16 @@ def test_an_actuator_model_without_its_table_values_stops_before_any_job(smoke_r
     assert done.returncode != 0
     assert ("config bsb.actuator: es_actuator_generations: generation 0 (powered ankle exoskeleton) gives no "
             "peak_torque_limit_Nm, peak_output_speed_rpm") in done.stdout + done.stderr
+
+
+def test_the_height_study_solves_its_rows_and_tests_the_gait_at_its_own_height(study_run):
+    env = _study_table(study_run, "heights", "envelopes")
+    assert sorted(set(env["com_y_m"])) == [0.95, 1.0] and set(env["variant"]) == {"rows"}
+    assert (study_run / "results/studies/heights/rows/bsb/single.parquet").is_file()  # not the paper run's
+    gait = _study_table(study_run, "heights", "gait_inside")
+    swing = gait[gait["phase"] == "swing"].iloc[0]
+    assert set(gait["phase"]) == {"swing"} and swing["rows"] == 2  # single contact only: the swing phase
+    com = pd.read_parquet(study_run / "results/gait/com_trajectory.parquet")
+    heights = com.loc[com["phase"] == "swing", "com_y_m"]
+    assert swing["tested_fraction"] == pytest.approx(heights.between(0.95, 1.0).mean())
+    assert 0.0 <= swing["inside_fraction"] <= swing["tested_fraction"]

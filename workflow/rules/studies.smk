@@ -42,7 +42,7 @@ for study_name, variant_name in bsb_study.variants(config):  # before any job: e
 
 def variant_setup(*without):
     """params.setup of a study's job: the variant's setup_params."""
-    return lambda wc: setup_params(bsb_study.variant_config(config, wc.study, wc.variant), *without)
+    return lambda wc: setup_params(bsb_study.study_setup(config, wc.study, wc.variant), *without)
 
 
 def variant_tables(wc):
@@ -151,12 +151,14 @@ def study_entries(study):
 rule study_compare:
     input:
         tables=study_tables,
+        com=rules.gait.output.com,
     output:
         envelopes="results/studies/{study}/envelopes.parquet",
         ranges="results/studies/{study}/ranges.parquet",
         against_paper="results/studies/{study}/against_paper.parquet",
         nesting="results/studies/{study}/nesting.parquet",
         binding="results/studies/{study}/binding_limits.parquet",
+        gait="results/studies/{study}/gait_inside.parquet",
         figure_pdf="results/studies/{study}/bsb.pdf",
         figure_png="results/studies/{study}/bsb.png",
         manifest="results/studies/{study}/MANIFEST.study.sha256",

@@ -876,6 +876,15 @@ properties:
         title:
           type: string
           description: What the study asks (the figure's title).
+        rows_m:
+          type: array
+          description: The grid rows (COM Y) the study solves; empty, the paper run's BSB rows (workspace.bsb_rows_m).
+          items:
+            type: number
+            minimum: 0
+            maximum: 2
+          uniqueItems: true
+          default: []
         modes:
           type: array
           description: The contact modes the study solves.

@@ -65,9 +65,14 @@ class Setup:
 
 def grid_points(grid: pd.DataFrame, bsb: dict, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(COM points, reaching configurations) of the workspace grid's BSB points inside bsb.x_window_m,
-    by row and X; every K-th point of each row from its first, K = stride or bsb.grid_stride."""
+    by row and X; every K-th point of each row from its first, K = stride or bsb.grid_stride. The
+    rows: the grid's BSB rows (workspace.bsb_rows_m), or a study's rows (bsb.rows_m, set by
+    bsb.study.study_setup)."""
     stride = stride or bsb["grid_stride"]
-    sel = grid[grid["bsb"] & grid["in_workspace"] & grid["com_x_m"].between(*bsb["x_window_m"])]
+    rows = bsb.get("rows_m")
+    in_rows = (np.isclose(grid["com_y_m"].to_numpy()[:, None], rows, atol=1e-9).any(axis=1) if rows
+               else grid["bsb"].to_numpy(bool))
+    sel = grid[in_rows & grid["in_workspace"] & grid["com_x_m"].between(*bsb["x_window_m"])]
     sel = sel.sort_values(["com_y_m", "com_x_m"])
     sel = sel[sel.groupby("com_y_m").cumcount() % stride == 0]
     return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()

@@ -38,6 +38,16 @@ def variant_config(config: dict, study: str, variant: str) -> dict:
     return merged(paper, config["studies"][study]["variants"][variant].get("config", {}))
 
 
+def study_setup(config: dict, study: str, variant: str) -> dict:
+    """variant_config with the study's grid rows (studies.<study>.rows_m, if given) as bsb.rows_m,
+    the rows the BSB stages then solve (bsb.setup.grid_points)."""
+    out = variant_config(config, study, variant)
+    rows = config["studies"][study].get("rows_m")
+    if rows:
+        out["bsb"]["rows_m"] = [float(y) for y in rows]
+    return out
+
+
 def variants(config: dict) -> list[tuple[str, str]]:
     """(study, variant) of every variant of every study in the config."""
     return [(s, v) for s, spec in config.get("studies", {}).items() for v in spec["variants"]]
@@ -64,8 +74,9 @@ def check_study(config: dict, study: str) -> None:
 
 def results_dir(config: dict, study: str, variant: str, setup_of) -> str:
     """Where the variant's BSB results are: the paper run's when its BSB setup (`setup_of(config)`:
-    the config sections the NLPs depend on) equals the paper run's, else its own directory."""
-    if setup_of(variant_config(config, study, variant)) == setup_of(config):
+    the config sections the NLPs depend on, its rows included) equals the paper run's, else its own
+    directory."""
+    if setup_of(study_setup(config, study, variant)) == setup_of(config):
         return PAPER_BSB_DIR
     return f"results/studies/{study}/{variant}/bsb"
 

@@ -105,6 +105,56 @@ def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def inside_between_rows(envs: dict[float, pd.DataFrame], x, y, v) -> tuple[np.ndarray, np.ndarray]:
+    """(inside, tested) for COM states (x, y, v) against BSBs on several rows (envs: row Y -> envelope):
+    between the two rows around y, each row's backward and forward velocity at x (as `inside`)
+    interpolated linearly in y, and x within both rows' balanced X ranges; `tested` False (and
+    inside False) where y lies outside the rows."""
+    rows = np.array(sorted(envs))
+    x, y, v = (np.asarray(a, float) for a in (x, y, v))
+    tested = (y >= rows[0]) & (y <= rows[-1])
+    upper = np.clip(np.searchsorted(rows, y), 1, len(rows) - 1) if len(rows) > 1 else np.zeros(len(y), int)
+    lower = np.maximum(upper - 1, 0)
+    ok = np.zeros(len(x), bool)
+    for k in np.flatnonzero(tested):
+        bounds = []
+        for row in {rows[lower[k]], rows[upper[k]]}:
+            env = envs[row][envs[row]["balanced"]]
+            if len(env) == 0 or not env["com_x_m"].min() <= x[k] <= env["com_x_m"].max():
+                break
+            bounds.append((row, np.interp(x[k], env["com_x_m"], env["v_backward_mps"]),
+                           np.interp(x[k], env["com_x_m"], env["v_forward_mps"])))
+        else:
+            (y0, lo0, hi0), (y1, lo1, hi1) = bounds[0], bounds[-1]
+            w = 0.0 if y1 == y0 else (y[k] - y0) / (y1 - y0)
+            ok[k] = (lo0 + w * (lo1 - lo0)) <= v[k] <= (hi0 + w * (hi1 - hi0))
+    return ok, tested
+
+
+def gait_against_rows(com: pd.DataFrame, results: dict[str, pd.DataFrame]) -> pd.DataFrame:
+    """gait_against_bsb at the COM's own height: per phase whose contact mode is in `results` (mode
+    -> result table on several rows), each sample against the BSB interpolated between the rows
+    around its COM Y (inside_between_rows); with one row, against that row (the paper's stand-in)."""
+    rows = []
+    for phase, mode in PHASE_MODES.items():
+        if mode not in results:
+            continue
+        part = com[com["phase"] == phase]
+        heights = sorted(set(results[mode]["com_y_m"]))
+        envs = {y: envelope(results[mode], y) for y in heights}
+        if len(heights) == 1:
+            ok, tested = inside(envs[heights[0]], part["com_x_m"], part["com_vx_mps"]), np.ones(len(part), bool)
+        else:
+            ok, tested = inside_between_rows(envs, part["com_x_m"], part["com_y_m"], part["com_vx_mps"])
+        first = int(np.argmin(ok)) if not ok.all() else None
+        rows.append({"phase": phase, "bsb_mode": mode, "rows": len(heights), "samples": len(part),
+                     "tested_fraction": float(tested.mean()), "inside_fraction": float(ok.mean()),
+                     "first_exit_s": float(part["t_s"].iloc[first]) if first is not None else np.nan,
+                     "first_exit_com_y_m": float(part["com_y_m"].iloc[first]) if first is not None else np.nan})
+    return pd.DataFrame(rows, columns=["phase", "bsb_mode", "rows", "samples", "tested_fraction", "inside_fraction",
+                                       "first_exit_s", "first_exit_com_y_m"])
+
+
 def start_summary(starts: pd.DataFrame, gain_mps: float = 1e-4) -> pd.DataFrame:
     """From the stages' starts tables (bsb.starts.COLUMNS), per level, mode, direction and start kind: solves, iterations, seconds, the points it gave the value
     at, and where its solves were worth more than gain_mps: the points whose value would be that
