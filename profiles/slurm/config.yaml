@@ -28,3 +28,8 @@ set-resources:                # measured peaks: at least resident memory x 1.7, 
   bsb_refine: {mem_mb: 1000, runtime: 60}
   bsb_convergence_point: {mem_mb: 1500, runtime: 30}
   shaping_gaits: {mem_mb: 1000, runtime: 15}
+  # a study's variants (docs/studies.md): the BSB rules' jobs on the study's rows, one after the
+  # other in a job (the height study: 8 rows), so 8x the paper run's limits
+  study_bsb: {mem_mb: 1000, runtime: 360}
+  study_bsb_refine_points: {mem_mb: 1000, runtime: 480}
+  study_bsb_refine: {mem_mb: 1000, runtime: 480}
