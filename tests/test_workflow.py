@@ -592,6 +592,7 @@ def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
     for study, pairs in (("friction", [("mu_1.2", "mu_0.8")]),
                          ("actuators", [("lla_twice_stall", "lla"), ("no_limits", "lla_twice_stall")])):
         assert _study_table(study_run, study, "nesting").empty
+        assert "holds at every point" in (study_run / f"results/studies/{study}/summary.md").read_text()
         env = _study_table(study_run, study, "envelopes").set_index(["variant", "direction"])
         for looser, tighter in pairs:
             tight = env.loc[tighter]

@@ -159,6 +159,7 @@ rule study_compare:
         nesting="results/studies/{study}/nesting.parquet",
         binding="results/studies/{study}/binding_limits.parquet",
         gait="results/studies/{study}/gait_inside.parquet",
+        summary="results/studies/{study}/summary.md",
         figure_pdf="results/studies/{study}/bsb.pdf",
         figure_png="results/studies/{study}/bsb.png",
         manifest="results/studies/{study}/MANIFEST.study.sha256",

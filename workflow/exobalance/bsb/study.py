@@ -17,6 +17,8 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.bench import balanced_ranges
+from exobalance.bsb.summary import binding_limits, gait_against_rows
+from exobalance.core.results_page import markdown_table
 
 PAPER_BSB_DIR = "results/bsb"
 
@@ -107,11 +109,12 @@ def ranges(envelope: pd.DataFrame) -> pd.DataFrame:
                 "max_abs_v_mps"]] if len(out) else out
 
 
-def against(envelope: pd.DataFrame, reference: str) -> pd.DataFrame:
-    """Each variant's v_extreme beside the reference variant's at the same point and direction:
-    the difference (variant - reference; NaN where either is not balanced) and whether each balances."""
+def against(envelope: pd.DataFrame, reference: str | None) -> pd.DataFrame:
+    """Each variant's v_extreme beside the reference variant's (the paper run's; None: the study has
+    none) at the same point and direction: the difference (variant - reference; NaN where either is
+    not balanced) and whether each balances."""
     keys = ["mode", "direction", "com_x_m", "com_y_m"]
-    ref = envelope[envelope["variant"] == reference][keys + ["status", "v_extreme_mps"]]
+    ref = envelope[envelope["variant"] == reference][keys + ["status", "v_extreme_mps"]]  # empty for None
     ref = ref.rename(columns={"status": "reference_status", "v_extreme_mps": "reference_v_mps"})
     out = envelope.merge(ref, on=keys, how="left")
     both = (out["status"] == "balanced") & (out["reference_status"] == "balanced")
@@ -138,3 +141,51 @@ def looser_below_tighter(envelope: pd.DataFrame, tighter: dict[str, str], tolera
         bad = joined[lost | below].reset_index()
         frames.append(bad.assign(looser=looser, tighter=tight)[columns])
     return pd.concat(frames, ignore_index=True)
+
+
+def compare(frames: dict[str, list[pd.DataFrame]], spec: dict, paper_variant: str | None,
+            com: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Stage study_compare's tables from each variant's result tables (`frames`: variant -> its
+    modes' tables), the study's spec and the gait's COM trajectory: envelopes, ranges,
+    against_paper, nesting, binding (limits) and gait (inside), each with the variants' labels."""
+    labels = {name: variant["label"] for name, variant in spec["variants"].items()}
+    joined = {v: pd.concat(f, ignore_index=True) for v, f in frames.items()}
+    envelope = envelopes(joined, labels)
+    tighter = {name: v["tighter"] for name, v in spec["variants"].items() if v.get("tighter")}
+    binding = pd.concat([binding_limits(t).assign(variant=v, label=labels[v]) for v, t in joined.items()],
+                        ignore_index=True)
+    gait = pd.concat([gait_against_rows(com, {t["mode"].iloc[0]: t for t in frames[v]}).assign(variant=v, label=labels[v])
+                      for v in frames], ignore_index=True)
+    return {"envelopes": envelope, "ranges": ranges(envelope), "against_paper": against(envelope, paper_variant),
+            "nesting": looser_below_tighter(envelope, tighter), "binding": binding, "gait": gait}
+
+
+def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
+    """The study's page section (results/studies/<study>/summary.md) from compare's tables: balanced
+    ranges per variant, the differences to the paper run's variant, the nesting check, the limit
+    that binds most often and the gait inside."""
+    ranges_table, against_paper, nesting, binding, gait = (tables[k] for k in ("ranges", "against_paper", "nesting",
+                                                                              "binding", "gait"))
+    out = [f"### {title}", "", "Balanced X ranges (m) and the largest |v_extreme| (m/s):", ""]
+    r = ranges_table.assign(range_m=[f"{a:+.2f} to {b:+.2f}" for a, b in zip(ranges_table["x_min_m"],
+                                                                           ranges_table["x_max_m"])])
+    r = r.assign(max_abs_v_mps=r["max_abs_v_mps"].round(4))
+    out += [markdown_table(r[["label", "mode", "direction", "com_y_m", "range_m", "balanced", "max_abs_v_mps"]]), ""]
+    both = against_paper[against_paper["difference_mps"].notna()]
+    if len(both):
+        d = (both.groupby(["label", "mode", "direction"], sort=False)["difference_mps"]
+             .agg(points="count", smallest="min", largest="max").round(4).reset_index())
+        out += ["v_extreme minus the paper run's where both balance (m/s):", "", markdown_table(d), ""]
+    out += ["Nesting (no variant below its tighter one): " + ("holds at every point." if nesting.empty else
+            f"**violated at {len(nesting)} points** (nesting.parquet)."), ""]
+    if len(binding):
+        top = binding[binding["rank"] == 1]
+        b = (top.groupby(["label", "mode", "direction"], sort=False)["limit"]
+             .agg(lambda s: f"{s.value_counts().index[0]} ({s.value_counts().iloc[0]} of {len(s)})").reset_index()
+             .rename(columns={"limit": "binds most often"}))
+        out += ["The limit that binds most at the balanced points:", "", markdown_table(b), ""]
+    if len(gait):
+        g = gait.assign(inside=gait["inside_fraction"].round(3), tested=gait["tested_fraction"].round(3))
+        out += ["The gait's COM states inside the BSB (fraction of the phase):", "",
+                markdown_table(g[["label", "phase", "bsb_mode", "rows", "tested", "inside"]]), ""]
+    return "\n".join(out)

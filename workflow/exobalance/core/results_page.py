@@ -9,7 +9,7 @@ import pandas as pd
 OUTCOMES = ("balanced", "no_balanced_state", "solver_failure")
 
 
-def _markdown(table: pd.DataFrame) -> str:
+def markdown_table(table: pd.DataFrame) -> str:
     lines = ["| " + " | ".join(map(str, table.columns)) + " |", "|" + "---|" * len(table.columns)]
     lines += ["| " + " | ".join(map(str, row)) + " |" for row in table.itertuples(index=False)]
     return "\n".join(lines)
@@ -81,13 +81,13 @@ def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
         + texts["compare"].strip(),
         "## Paper 000: balance stability boundaries\n\nFrom `results/bsb/paper_vs_ours.parquet`.\n\n"
         + texts["bsb"].strip(),
-        "Outcomes per contact mode (`results/bsb/summary.parquet`):\n\n" + _markdown(bsb_outcomes(tables["summary"])),
+        "Outcomes per contact mode (`results/bsb/summary.parquet`):\n\n" + markdown_table(bsb_outcomes(tables["summary"])),
         "The gait's COM states against the BSB of each phase (`results/bsb/gait_inside.parquet`, Figure 12):\n\n"
-        + _markdown(gait_inside(tables["gait_inside"])),
+        + markdown_table(gait_inside(tables["gait_inside"])),
         "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and the "
         "change of d x v_extreme against the mode's reported mesh (d = +1 forward, -1 backward: negative where "
-        "the boundary is smaller).\n\n" + _markdown(convergence(tables["convergence"])),
-        "## Reference gait\n\n`results/gait/checks.parquet`:\n\n" + _markdown(gait_checks(tables["gait_checks"])),
+        "the boundary is smaller).\n\n" + markdown_table(convergence(tables["convergence"])),
+        "## Reference gait\n\n`results/gait/checks.parquet`:\n\n" + markdown_table(gait_checks(tables["gait_checks"])),
         "## Paper 002: Tables 3 and 4\n\nFrom `results/shaping/table3.parquet` and `table4.parquet`.\n\n"
         + texts["shaping"].strip(),
     ]
