@@ -27,6 +27,7 @@ smoke: setup
 
 # One study beyond the papers (config/studies/$(STUDY).yaml; docs/studies.md), e.g. make study STUDY=friction
 study: setup
+	$(if $(STUDY),,$(error set STUDY to one of: $(basename $(notdir $(wildcard config/studies/*.yaml)))))
 	$(BIN)/snakemake results/studies/$(STUDY)/MANIFEST.study.sha256 --profile profiles/local --cores $(CORES) \
 		--configfile config/config.yaml config/studies/$(STUDY).yaml
 
