@@ -7,7 +7,14 @@
 # discretization study behind the converged meshes at one of its points, bsb_convergence joins them.
 
 BSB_TABLES = ["links", "joint_ranges", "dh_joint_map", "foot_and_gait", "lla_actuator", "lla_joint_map",
-              "gear_ratio_data", "passive_torque", "es_actuator_generations"]
+              "gear_ratio_data", "passive_torque"]
+
+
+def bsb_tables(cfg):
+    """The parameter tables (name -> path) the BSB NLPs of config `cfg` read: a fixed-ratio actuator's
+    generation table only when the actuator model is one."""
+    names = BSB_TABLES + (["es_actuator_generations"] if cfg["bsb"]["actuator"]["model"] == "fixed_ratio" else [])
+    return {name: cfg["tables"][name] for name in names}
 DIRECTIONS = ["forward", "backward"]
 
 
@@ -38,7 +45,7 @@ def setup_params(cfg, *without):
 
 rule bsb:
     input:
-        **{name: table(name) for name in BSB_TABLES},
+        **bsb_tables(config),
         grid="results/workspace/{mode}_grid.parquet",
     output:
         results=report("results/bsb/{mode}_{direction}.parquet", caption="../report/bsb.rst", category="BSB",
@@ -65,7 +72,7 @@ rule bsb:
 
 rule bsb_refine_points:
     input:
-        **{name: table(name) for name in BSB_TABLES},
+        **bsb_tables(config),
         grid="results/workspace/{mode}_grid.parquet",
         results=rules.bsb.output.results,
         trajectories=rules.bsb.output.trajectories,
@@ -93,7 +100,7 @@ rule bsb_refine_points:
 
 rule bsb_refine:
     input:
-        **{name: table(name) for name in BSB_TABLES},
+        **bsb_tables(config),
         grid="results/workspace/{mode}_grid.parquet",
         results=rules.bsb.output.results,
         first_step=expand("results/bsb/{{mode}}_{{direction}}_refine_points_{part}.parquet", part=REFINE_PARTS),
@@ -187,7 +194,7 @@ def convergence_mode(wildcards):
 
 rule bsb_convergence_point:
     input:
-        **{name: table(name) for name in BSB_TABLES},
+        **bsb_tables(config),
         grid=lambda wc: f"results/workspace/{convergence_mode(wc)}_grid.parquet",
         sweep=lambda wc: expand("results/bsb/{mode}_{direction}_trajectories.parquet", mode=convergence_mode(wc),
                                 direction=DIRECTIONS),

@@ -15,7 +15,7 @@ wildcard_constraints:
 
 def variant_identity(cfg):
     """What a variant's BSB results depend on: its NLP settings and its parameter tables."""
-    return setup_params(cfg), {name: cfg["tables"][name] for name in BSB_TABLES}
+    return setup_params(cfg), bsb_tables(cfg)
 
 
 def variant_dir(study, variant):
@@ -28,7 +28,7 @@ for study_name, variant_name in bsb_study.variants(config):  # before any job: e
         bsb_study.check_study(config, study_name)
         variant_cfg = bsb_study.variant_config(config, study_name, variant_name)
         validate(variant_cfg, "../schemas/config.schema.yaml")
-        tables = load_all({name: variant_cfg["tables"][name] for name in BSB_TABLES})
+        tables = load_all(bsb_tables(variant_cfg))
         joint_actuator(tables, variant_cfg["bsb"]["actuator"], variant_cfg["actuator"]["gear_ratio_degree"])
     except TableError as err:
         raise WorkflowError(f"{key}.config: invalid parameter table: {err}") from None
@@ -47,7 +47,7 @@ def variant_setup(*without):
 
 def variant_tables(wc):
     cfg = bsb_study.variant_config(config, wc.study, wc.variant)
-    return {name: cfg["tables"][name] for name in BSB_TABLES}
+    return bsb_tables(cfg)
 
 
 def tighter_inputs(wc):
