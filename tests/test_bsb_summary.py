@@ -182,3 +182,12 @@ def test_a_com_state_is_tested_against_the_boundary_interpolated_between_the_row
     ok, tested = bsb_summary.inside_between_rows(envs, x, y, v)
     assert ok.tolist() == [True, False, True, False, False, True]
     assert tested.tolist() == [True, True, True, False, True, True]
+
+
+def test_the_most_binding_limit_is_the_one_ranked_first_at_the_most_points():
+    binding = pd.DataFrame({"mode": "single", "direction": "forward", "com_x_m": [0.0, 0.0, 0.02, 0.02, 0.04, 0.04],
+                            "limit": ["toe_cop", "friction"] * 3, "rank": [1, 2, 1, 2, 2, 1],
+                            "share": [0.6, 0.4, 0.8, 0.2, 0.3, 0.7]})
+    table = bsb_summary.most_binding(binding, ["mode", "direction"])
+    assert table.to_dict("records") == [{"mode": "single", "direction": "forward", "binds most": "toe_cop",
+                                         "points": "2 of 3", "mean share": 0.7}]

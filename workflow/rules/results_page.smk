@@ -8,6 +8,7 @@ rule results_page:
         shaping_markdown=rules.shaping_tables.output.markdown,
         summary=rules.bsb_summary.output.summary,
         gait_inside=rules.bsb_summary.output.gait,
+        binding=rules.bsb_summary.output.binding,
         convergence=rules.bsb_convergence.output.table,
         gait_checks=rules.gait.output.checks,
     output:

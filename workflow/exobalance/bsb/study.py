@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.bench import balanced_ranges
-from exobalance.bsb.summary import binding_limits, gait_against_rows
+from exobalance.bsb.summary import binding_limits, gait_against_rows, most_binding
 from exobalance.core.results_page import markdown_table
 
 PAPER_BSB_DIR = "results/bsb"
@@ -179,11 +179,8 @@ def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
     out += ["Nesting (no variant below its tighter one): " + ("holds at every point." if nesting.empty else
             f"**violated at {len(nesting)} points** (nesting.parquet)."), ""]
     if len(binding):
-        top = binding[binding["rank"] == 1]
-        b = (top.groupby(["label", "mode", "direction"], sort=False)["limit"]
-             .agg(lambda s: f"{s.value_counts().index[0]} ({s.value_counts().iloc[0]} of {len(s)})").reset_index()
-             .rename(columns={"limit": "binds most often"}))
-        out += ["The limit that binds most at the balanced points:", "", markdown_table(b), ""]
+        out += ["The limit that binds most at the balanced points:", "",
+                markdown_table(most_binding(binding, ["label", "mode", "direction"])), ""]
     if len(gait):
         g = gait.assign(inside=gait["inside_fraction"].round(3), tested=gait["tested_fraction"].round(3))
         out += ["The gait's COM states inside the BSB (fraction of the phase):", "",

@@ -105,6 +105,20 @@ def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def most_binding(binding: pd.DataFrame, by: list[str]) -> pd.DataFrame:
+    """Per group `by` of a binding_limits table: the limit that binds most at the most points (rank
+    1), at how many of the balanced points, and its mean share there."""
+    top = binding[binding["rank"] == 1]
+    rows = []
+    for key, group in top.groupby(by, sort=False):
+        counts = group["limit"].value_counts()
+        limit = counts.index[0]
+        rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))), "binds most": limit,
+                     "points": f"{counts.iloc[0]} of {len(group)}",
+                     "mean share": round(float(group.loc[group["limit"] == limit, "share"].mean()), 2)})
+    return pd.DataFrame(rows, columns=[*by, "binds most", "points", "mean share"])
+
+
 def inside_between_rows(envs: dict[float, pd.DataFrame], x, y, v) -> tuple[np.ndarray, np.ndarray]:
     """(inside, tested) for COM states (x, y, v) against BSBs on several rows (envs: row Y -> envelope):
     between the two rows around y, each row's backward and forward velocity at x (as `inside`)
