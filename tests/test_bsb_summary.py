@@ -167,6 +167,11 @@ def test_binding_limits_rank_each_points_limits_by_their_sensitivity():
     assert first["share"].to_dict() == pytest.approx({"toe_cop": 0.75, "torque_right_hip": 0.25, "friction": 0.0})
     second = table[table["com_x_m"] == 0.02].set_index("limit")
     assert second.loc["torque_right_hip", "rank"] == 1 and second.loc["torque_right_hip", "share"] == 1.0
+    # both modes in one table (a study's): a limit of the other mode only is not one of the point's
+    double = rows.iloc[:1].assign(mode="double", dv_dln_trailing_patch_cop_mps=0.2)
+    both = bsb_summary.binding_limits(pd.concat([rows, double], ignore_index=True))
+    assert len(both) == 2 * 3 + 4 and both.loc[both["mode"] == "single", "limit"].nunique() == 3
+    assert both[(both["mode"] == "double") & (both["rank"] == 1)]["limit"].tolist() == ["toe_cop"]
 
 
 def test_a_com_state_is_tested_against_the_boundary_interpolated_between_the_rows_around_it():

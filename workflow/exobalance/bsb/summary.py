@@ -239,6 +239,7 @@ def binding_limits(results: pd.DataFrame) -> pd.DataFrame:
     balanced = results[(results["status"] == "balanced") & results[columns].notna().any(axis=1)]
     long = balanced.melt(id_vars=[*keys, "v_extreme_mps"], value_vars=columns, var_name="limit",
                          value_name="dv_dln_limit_mps")
+    long = long.dropna(subset=["dv_dln_limit_mps"])  # not a limit of that point's NLP (another mode's)
     long["limit"] = long["limit"].str.removeprefix(SENSITIVITY_PREFIX).str.removesuffix(SENSITIVITY_SUFFIX)
     size = long["dv_dln_limit_mps"].abs()
     long["rank"] = size.groupby([long[k] for k in keys]).rank(ascending=False, method="first").astype(int)
