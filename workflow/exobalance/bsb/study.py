@@ -111,14 +111,15 @@ def ranges(envelope: pd.DataFrame) -> pd.DataFrame:
 
 def against(envelope: pd.DataFrame, reference: str | None) -> pd.DataFrame:
     """Each variant's v_extreme beside the reference variant's (the paper run's; None: the study has
-    none) at the same point and direction: the difference (variant - reference; NaN where either is
-    not balanced) and whether each balances."""
+    none) at the same point and direction: the gain d * (variant - reference) (positive: a larger
+    boundary; NaN where either is not balanced) and whether each balances."""
     keys = ["mode", "direction", "com_x_m", "com_y_m"]
     ref = envelope[envelope["variant"] == reference][keys + ["status", "v_extreme_mps"]]  # empty for None
     ref = ref.rename(columns={"status": "reference_status", "v_extreme_mps": "reference_v_mps"})
     out = envelope.merge(ref, on=keys, how="left")
     both = (out["status"] == "balanced") & (out["reference_status"] == "balanced")
-    out["difference_mps"] = np.where(both, out["v_extreme_mps"] - out["reference_v_mps"], np.nan)
+    d = np.where(out["direction"] == "forward", 1.0, -1.0)
+    out["gain_mps"] = np.where(both, d * (out["v_extreme_mps"] - out["reference_v_mps"]), np.nan)
     return out
 
 
@@ -171,11 +172,12 @@ def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
                                                                            ranges_table["x_max_m"])])
     r = r.assign(max_abs_v_mps=r["max_abs_v_mps"].round(4))
     out += [markdown_table(r[["label", "mode", "direction", "com_y_m", "range_m", "balanced", "max_abs_v_mps"]]), ""]
-    both = against_paper[against_paper["difference_mps"].notna()]
+    both = against_paper[against_paper["gain_mps"].notna()]
     if len(both):
-        d = (both.groupby(["label", "mode", "direction"], sort=False)["difference_mps"]
+        d = (both.groupby(["label", "mode", "direction"], sort=False)["gain_mps"]
              .agg(points="count", smallest="min", largest="max").round(4).reset_index())
-        out += ["v_extreme minus the paper run's where both balance (m/s):", "", markdown_table(d), ""]
+        out += ["The boundary's gain over the paper run's where both balance, d x (v_extreme - paper's) (m/s; "
+                "negative: smaller):", "", markdown_table(d), ""]
     out += ["Nesting (no variant below its tighter one): " + ("holds at every point." if nesting.empty else
             f"**violated at {len(nesting)} points** (nesting.parquet)."), ""]
     if len(binding):
