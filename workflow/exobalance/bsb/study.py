@@ -176,6 +176,7 @@ def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
     if len(both):
         d = (both.groupby(["label", "mode", "direction"], sort=False)["gain_mps"]
              .agg(points="count", smallest="min", largest="max").round(4).reset_index())
+        d[["smallest", "largest"]] += 0.0  # no "-0.0"
         out += ["The boundary's gain over the paper run's where both balance, d x (v_extreme - paper's) (m/s; "
                 "negative: smaller):", "", markdown_table(d), ""]
     out += ["Nesting (no variant below its tighter one): " + ("holds at every point." if nesting.empty else
