@@ -184,7 +184,7 @@ def test_generation_one_is_the_papers_motor_and_gearbox(paper_tables):
     """Paper 002's Generation One: 7.2 Nm motor, 24:1, 60 Nm structural peak, 80 r/min peak output
     speed taken as the no-load end of the torque-speed line (hand-computed)."""
     gen1 = actuator.joint_actuator(paper_tables, {**LLA_SPEC, "model": "fixed_ratio"}, 3)
-    assert gen1.ratio(-1.0) == 24.0
+    assert gen1.gear_ratio == 24.0
     no_load = 80 * 2 * math.pi / 60 * 24  # rad/s at the motor
     assert gen1.omega_max == pytest.approx(no_load)
     # at half the peak output speed and a quarter of the stall output torque: on the line at 3/4

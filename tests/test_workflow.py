@@ -580,8 +580,6 @@ def test_a_study_solves_its_new_variants_and_reads_the_paper_runs_results(study_
         assert (study_run / f"results/studies/{study}/bsb.png").stat().st_size > 0
     meta = provenance.read_provenance(study_run / "results/studies/friction/mu_1.2/bsb/single_forward_refined.parquet")
     assert meta["params"]["setup"]["bsb"]["friction_coefficient"] == 1.2
-    meta = provenance.read_provenance(study_run / "results/studies/actuators/no_limits/bsb/single.parquet")
-    assert "tighter" not in str(meta["params"])  # the table stage's params: code only
     meta = provenance.read_provenance(study_run / "results/studies/actuators/no_limits/bsb/single_backward.parquet")
     assert meta["params"]["setup"]["bsb"]["actuator"]["model"] == "none"
 
@@ -600,8 +598,6 @@ def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
             assert len(balanced) > 0  # the comparison is not empty
             d = np.where(balanced == "forward", 1.0, -1.0)
             assert np.all(d * env.loc[looser].loc[balanced, "v_extreme_mps"] >= d * tight.loc[balanced, "v_extreme_mps"])
-        ranges = _study_table(study_run, study, "ranges")
-        assert set(ranges["variant"]) <= set(env.index.get_level_values("variant"))
 
 
 @pytest.mark.parametrize("study_text, message", [

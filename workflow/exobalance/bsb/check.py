@@ -75,10 +75,8 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         fx, fy, mz = tau_full[:3]
         tau = tau_full[3:]
         for j, joint in enumerate(problem.joints):
-            theta_a, rate, tau_a = joint.actuator_state(q[j], qd[j], tau[j])
-            if f"torque_{joint.name}" in scales:
-                rate, tau_a = rate / scales[f"speed_{joint.name}"], tau_a / scales[f"torque_{joint.name}"]
-            record("actuator_limit", max(problem.actuator.limits(theta_a, rate, tau_a), default=0.0))
+            state = problem.scaled_actuator_state(joint, q[j], qd[j], tau[j])
+            record("actuator_limit", max(problem.actuator.limits(*state), default=0.0))
         record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
         record("leading_contact_force", max(-fy, abs(fx) - friction * fy))
         # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would

@@ -295,10 +295,7 @@ class BSBProblem:
         # two-sided rows (-1 <= usage <= 1): half the rows of the six one-sided limits, the same set
         usage = []
         for k, j in enumerate(self.joints):
-            theta_a, rate, tau_a = j.actuator_state(q[k], qd[k], tau[k])
-            if f"torque_{j.name}" in self.limit_names:  # a limit of 2 is half as much usage
-                rate, tau_a = _divided(rate, scale(f"speed_{j.name}")), _divided(tau_a, scale(f"torque_{j.name}"))
-            usage += self.actuator.usage(theta_a, rate, tau_a)
+            usage += self.actuator.usage(*self.scaled_actuator_state(j, q[k], qd[k], tau[k], scale))
         add(ca.vertcat(*usage), -1 + m.actuator_fraction, 1 - m.actuator_fraction)
         friction = self.limits.friction * scale("friction")
         add(self._foot_wrench(wrench[0], wrench[1], wrench[2], -self.limits.heel_a * scale("heel_cop"),
@@ -313,6 +310,15 @@ class BSBProblem:
         inputs = [z] if relative is None else [z, relative]
         function = ca.Function("point_constraints", inputs, [ca.vertcat(*g)])
         return function, np.array(lo), np.array(hi)
+
+    def scaled_actuator_state(self, joint: DHJoint, theta, theta_dot, tau, scale=None):
+        """joint.actuator_state with its speed and torque limits scaled (`scale`: limit name -> factor,
+        default limit_scales): a limit of 2 is half as much usage. The NLP's and the check's."""
+        scale = scale or self.limit_scales.__getitem__
+        theta_a, rate, tau_a = joint.actuator_state(theta, theta_dot, tau)
+        if f"torque_{joint.name}" in self.limit_names:
+            rate, tau_a = _divided(rate, scale(f"speed_{joint.name}")), _divided(tau_a, scale(f"torque_{joint.name}"))
+        return theta_a, rate, tau_a
 
     def limit_sensitivities(self, x: np.ndarray, lam_g, direction: float) -> dict[str, float]:
         """d v_extreme / d ln(limit) at the optimum x with its constraint multipliers lam_g, for each

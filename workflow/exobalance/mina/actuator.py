@@ -112,9 +112,6 @@ class FixedRatio:
                    torque_max=float(row["motor_peak_torque_Nm"]) * stall_torque_scale,
                    output_torque_max=float(row["peak_torque_limit_Nm"]))
 
-    def ratio(self, theta_a):
-        return self.gear_ratio + 0.0 * theta_a
-
     def usage(self, theta_a, theta_a_dot, tau_a):
         """Motor speed / no-load speed, motor torque / peak torque, their sum (the torque-speed
         line) and output torque / structural peak, each within [-1, 1]."""
