@@ -171,13 +171,15 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | 
 
 def study_boundaries(envelope, title: str) -> plt.Figure:
     """A study's BSBs (stage study_compare): per contact mode and row, each variant's forward and
-    backward boundary over COM X (balanced points only), one colour per variant (or per row when
-    the study has one variant and several rows)."""
+    backward boundary over COM X (balanced points only), one colour per variant (or, when the study
+    has one variant and several rows, the rows' slices coloured by height)."""
     modes = list(dict.fromkeys(envelope["mode"]))
     fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 6.0), sharey=True, squeeze=False)
     rows = sorted(set(envelope["com_y_m"]))
     curves = [(v, label, y) for v, label in dict.fromkeys(zip(envelope["variant"], envelope["label"])) for y in rows]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    if len(curves) == len(rows) > 1:
+        colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, len(rows)))
     for ax, mode in zip(axes[0], modes):
         for k, (variant, label, y) in enumerate(curves):
             part = envelope[(envelope["mode"] == mode) & (envelope["variant"] == variant) & (envelope["com_y_m"] == y)]
