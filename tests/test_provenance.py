@@ -1,6 +1,8 @@
 """Which package modules a stage's code hash covers, and that an edit is seen in the same process."""
 import os
 
+import pytest
+
 from exobalance.core import provenance
 
 
@@ -36,3 +38,10 @@ def test_benchmark_files_are_assigned_to_their_rules(tmp_path):
         (tmp_path / f"{name}.benchmark.tsv").write_text(header + f"{seconds}\t0:10:00\t{rss}\t0\t0\t0\t0\t0\t0\t0\n")
     row = benchmarks.table(tmp_path).set_index("rule").loc["bsb"]
     assert (row["jobs"], row["longest_s"], row["total_s"], row["max_rss_mb"]) == (2, 600.0, 800.0, 450.0)
+    other = tmp_path / "variant"  # a study's cost: several variants' folders together
+    other.mkdir()
+    (other / "bsb_single_forward.benchmark.tsv").write_text(header + "100.0\t0:01:40\t500.0\t0\t0\t0\t0\t0\t0\t0\n")
+    row = benchmarks.table(tmp_path, other).set_index("rule").loc["bsb"]
+    assert (row["jobs"], row["longest_s"], row["total_s"], row["max_rss_mb"]) == (3, 600.0, 900.0, 500.0)
+    with pytest.raises(SystemExit, match="no benchmark files"):
+        benchmarks.table(tmp_path / "empty")

@@ -1,8 +1,10 @@
 """What each rule's jobs took, from Snakemake's benchmark files (logs/<rule>[_<wildcards>].benchmark.tsv):
 per rule the jobs, the longest wall time, the largest resident memory and the sum of wall times.
-The SLURM profile's per-rule limits come from a paper run's table (docs/cluster.md):
+The SLURM profile's per-rule limits come from a paper run's table (docs/cluster.md); a study's
+cost is its variants' folders together:
 
     python -m exobalance.core.benchmarks logs
+    python -m exobalance.core.benchmarks logs/studies/friction/*
 """
 from __future__ import annotations
 
@@ -25,11 +27,13 @@ def rule_of(path: Path) -> str:
     return max(matches, key=len)
 
 
-def table(folder: Path) -> pd.DataFrame:
+def table(*folders: Path) -> pd.DataFrame:
     rows = []
-    for path in sorted(Path(folder).glob("*.benchmark.tsv")):
+    for path in sorted(p for folder in folders for p in Path(folder).glob("*.benchmark.tsv")):
         last = pd.read_csv(path, sep="\t").iloc[-1]
         rows.append({"rule": rule_of(path), "s": float(last["s"]), "max_rss_mb": float(last["max_rss"])})
+    if not rows:
+        raise SystemExit(f"no benchmark files (*.benchmark.tsv) in {', '.join(map(str, folders))}")
     jobs = pd.DataFrame(rows)
     return (jobs.groupby("rule").agg(jobs=("s", "size"), longest_s=("s", "max"), total_s=("s", "sum"),
                                      max_rss_mb=("max_rss_mb", "max")).reset_index()
@@ -37,8 +41,7 @@ def table(folder: Path) -> pd.DataFrame:
 
 
 def main(argv=None) -> int:
-    folder = Path((argv or sys.argv[1:] or ["logs"])[0])
-    result = table(folder)
+    result = table(*map(Path, argv or sys.argv[1:] or ["logs"]))
     print("| rule | jobs | longest job (s) | all its jobs (s) | largest resident memory (MB) |")
     print("|---|---|---|---|---|")
     for r in result.itertuples():
