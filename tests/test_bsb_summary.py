@@ -196,3 +196,21 @@ def test_the_most_binding_limit_is_the_one_ranked_first_at_the_most_points():
     table = bsb_summary.most_binding(binding, ["mode", "direction"])
     assert table.to_dict("records") == [{"mode": "single", "direction": "forward", "binds most": "toe_cop",
                                          "points": "2 of 3", "mean share": 0.7}]
+
+
+def test_study_ranges_count_the_points_whose_value_is_the_tighter_variants_stored_solution():
+    """Per variant and direction: the balanced X range, the count, the largest |v| and how many of
+    the balanced values are the tighter variant's solution as stored (a failed point never counts)."""
+    from exobalance.bsb import study
+    rows = [("loose", "forward", -0.02, "balanced", 1.2, "tighter_as_stored"),
+            ("loose", "forward", 0.0, "balanced", 1.5, "static"),
+            ("loose", "forward", 0.02, "solver_failure", np.nan, "tighter_as_stored"),
+            ("loose", "backward", 0.0, "balanced", -0.9, "tighter_as_stored"),
+            ("tight", "forward", 0.0, "balanced", 1.1, "sweep")]
+    envelope = pd.DataFrame(rows, columns=["variant", "direction", "com_x_m", "status", "v_extreme_mps", "best_start"])
+    envelope = envelope.assign(label=envelope["variant"], mode="single", com_y_m=1.0)
+    out = study.ranges(envelope).set_index(["variant", "direction"])
+    assert out.loc[("loose", "forward"), ["x_min_m", "x_max_m", "balanced", "max_abs_v_mps", "from_tighter"]].tolist() \
+        == [-0.02, 0.0, 2, 1.5, 1]
+    assert out.loc[("loose", "backward"), ["balanced", "max_abs_v_mps", "from_tighter"]].tolist() == [1, 0.9, 1]
+    assert out.loc[("tight", "forward"), "from_tighter"] == 0

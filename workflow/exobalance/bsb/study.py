@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.bench import balanced_ranges
+from exobalance.bsb.starts import Start
 from exobalance.bsb.summary import binding_limits, gait_against_rows, most_binding
 from exobalance.core.results_page import markdown_table
 
@@ -94,19 +95,20 @@ def envelopes(tables: dict[str, pd.DataFrame], labels: dict[str, str]) -> pd.Dat
 
 
 def ranges(envelope: pd.DataFrame) -> pd.DataFrame:
-    """Per variant, mode, direction and row: the balanced X range, the number of balanced points and
-    the extreme v (the largest |v_extreme|)."""
-    frames = []
+    """Per variant, mode, direction and row: the balanced X range, the number of balanced points, the
+    extreme v (the largest |v_extreme|) and `from_tighter`, the balanced points whose value is the
+    tighter variant's solution as stored (none of the variant's own solves certified a larger one)."""
+    frames, keys = [], ["mode", "direction", "com_y_m"]
     for (variant, label), rows in envelope.groupby(["variant", "label"], sort=False):
         r = balanced_ranges(rows)
         balanced = rows[rows["status"] == "balanced"]
-        extreme = (balanced.assign(speed=balanced["v_extreme_mps"].abs())
-                   .groupby(["mode", "direction", "com_y_m"])["speed"].max().rename("max_abs_v_mps").reset_index())
-        frames.append(r.merge(extreme, on=["mode", "direction", "com_y_m"], how="left")
-                      .assign(variant=variant, label=label))
+        extreme = (balanced.assign(speed=balanced["v_extreme_mps"].abs(),
+                                   stored=balanced["best_start"] == Start.TIGHTER_AS_STORED)
+                   .groupby(keys).agg(max_abs_v_mps=("speed", "max"), from_tighter=("stored", "sum")).reset_index())
+        frames.append(r.merge(extreme, on=keys, how="left").assign(variant=variant, label=label))
     out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    return out[["variant", "label", "mode", "direction", "com_y_m", "x_min_m", "x_max_m", "balanced",
-                "max_abs_v_mps"]] if len(out) else out
+    return out[["variant", "label", *keys, "x_min_m", "x_max_m", "balanced", "max_abs_v_mps",
+                "from_tighter"]] if len(out) else out
 
 
 def against(envelope: pd.DataFrame, reference: str | None) -> pd.DataFrame:
@@ -170,8 +172,11 @@ def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
     out = [f"### {title}", "", "Balanced X ranges (m) and the largest |v_extreme| (m/s):", ""]
     r = ranges_table.assign(range_m=[f"{a:+.2f} to {b:+.2f}" for a, b in zip(ranges_table["x_min_m"],
                                                                            ranges_table["x_max_m"])])
-    r = r.assign(max_abs_v_mps=r["max_abs_v_mps"].round(4))
-    out += [markdown_table(r[["label", "mode", "direction", "com_y_m", "range_m", "balanced", "max_abs_v_mps"]]), ""]
+    r = r.assign(max_abs_v_mps=r["max_abs_v_mps"].round(4), from_tighter=r["from_tighter"].fillna(0).astype(int))
+    out += [markdown_table(r[["label", "mode", "direction", "com_y_m", "range_m", "balanced", "max_abs_v_mps",
+                              "from_tighter"]]), "",
+            "from_tighter: balanced points whose value is the tighter variant's certified solution as stored "
+            "(the variant's own solves found none larger that passes the check).", ""]
     both = against_paper[against_paper["gain_mps"].notna()]
     if len(both):
         d = (both.groupby(["label", "mode", "direction"], sort=False)["gain_mps"]
