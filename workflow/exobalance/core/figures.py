@@ -169,10 +169,14 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | 
     return fig
 
 
+LINE_STYLES = ("-", "--", "-.", ":")
+
+
 def study_boundaries(envelope, title: str) -> plt.Figure:
     """A study's BSBs (stage study_compare): per contact mode and row, each variant's forward and
-    backward boundary over COM X (balanced points only), one colour per variant (or, when the study
-    has one variant and several rows, the rows' slices coloured by height)."""
+    backward boundary over COM X (balanced points only), one colour and line style per variant (or,
+    when the study has one variant and several rows, the rows' slices coloured by height); hollow
+    markers: a value that is the tighter variant's solution as stored (the curves coincide there)."""
     modes = list(dict.fromkeys(envelope["mode"]))
     fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 6.0), sharey=True, squeeze=False)
     rows = sorted(set(envelope["com_y_m"]))
@@ -184,10 +188,17 @@ def study_boundaries(envelope, title: str) -> plt.Figure:
         for k, (variant, label, y) in enumerate(curves):
             part = envelope[(envelope["mode"] == mode) & (envelope["variant"] == variant) & (envelope["com_y_m"] == y)]
             name = label if len(rows) == 1 else f"{label}, Y = {y:.2f} m"
+            color, style = colors[k % len(colors)], LINE_STYLES[(k // len(rows)) % len(LINE_STYLES)]
             for direction, marker in (("forward", "^"), ("backward", "v")):
                 ok = part[(part["direction"] == direction) & (part["status"] == "balanced")].sort_values("com_x_m")
-                ax.plot(ok["com_x_m"], ok["v_extreme_mps"], marker, ls="-", ms=3, lw=1, color=colors[k % len(colors)],
+                ax.plot(ok["com_x_m"], ok["v_extreme_mps"], ls=style, lw=1, color=color,
                         label=name if direction == "forward" else None)
+                stored = ok["best_start"] == "tighter_as_stored"
+                for points, face in ((ok[~stored], color), (ok[stored], "none")):
+                    ax.plot(points["com_x_m"], points["v_extreme_mps"], marker, ls="none", ms=4, color=color,
+                            markerfacecolor=face)
+        if envelope.loc[envelope["mode"] == mode, "best_start"].eq("tighter_as_stored").any():
+            ax.plot([], [], "o", color="0.4", markerfacecolor="none", label="the tighter variant's solution as stored")
         _state_axes(ax, f"{BSB_STYLES[mode][1]}: {title}")
     axes[0][0].set_ylabel("COM X velocity (m/s)")
     fig.tight_layout()
