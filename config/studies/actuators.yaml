@@ -2,7 +2,8 @@
 # row with (a) the paper's LLA, (b) the LLA with twice its motor's stall torque, (c) at every joint a
 # motor and gearbox built like paper 002's Generation One (24:1, 7.2 Nm motor, 60 Nm structural
 # peak, 80 r/min peak output speed) and (d) no actuator limits at all (human passive torques and
-# contact only: the bound no actuator can pass). Run: make study STUDY=actuators (docs/studies.md).
+# contact only; the NLP then has no finite optimum, and the variant reports the certified values
+# of its tighter one). Run: make study STUDY=actuators (docs/studies.md).
 studies:
   actuators:
     title: joint actuator
