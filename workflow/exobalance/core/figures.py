@@ -7,6 +7,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from exobalance.bsb.starts import Start  # noqa: E402
+
 
 def actuator_limits(lla, angles, data_angles=None, data_ratios=None) -> plt.Figure:
     """Figure 3: the torque-velocity hexagon at several output angles, the hexagonal-base volume
@@ -193,11 +195,11 @@ def study_boundaries(envelope, title: str) -> plt.Figure:
                 ok = part[(part["direction"] == direction) & (part["status"] == "balanced")].sort_values("com_x_m")
                 ax.plot(ok["com_x_m"], ok["v_extreme_mps"], ls=style, lw=1, color=color,
                         label=name if direction == "forward" else None)
-                stored = ok["best_start"] == "tighter_as_stored"
+                stored = ok["best_start"] == Start.TIGHTER_AS_STORED
                 for points, face in ((ok[~stored], color), (ok[stored], "none")):
                     ax.plot(points["com_x_m"], points["v_extreme_mps"], marker, ls="none", ms=4, color=color,
                             markerfacecolor=face)
-        if envelope.loc[envelope["mode"] == mode, "best_start"].eq("tighter_as_stored").any():
+        if envelope.loc[envelope["mode"] == mode, "best_start"].eq(Start.TIGHTER_AS_STORED).any():
             ax.plot([], [], "o", color="0.4", markerfacecolor="none", label="the tighter variant's solution as stored")
         _state_axes(ax, f"{BSB_STYLES[mode][1]}: {title}")
     axes[0][0].set_ylabel("COM X velocity (m/s)")
