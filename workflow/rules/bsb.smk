@@ -15,6 +15,8 @@ def bsb_tables(cfg):
     generation table only when the actuator model is one."""
     names = BSB_TABLES + (["es_actuator_generations"] if cfg["bsb"]["actuator"]["model"] == "fixed_ratio" else [])
     return {name: cfg["tables"][name] for name in names}
+
+
 DIRECTIONS = ["forward", "backward"]
 
 
