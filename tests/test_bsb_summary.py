@@ -214,3 +214,17 @@ def test_study_ranges_count_the_points_whose_value_is_the_tighter_variants_store
         == [-0.02, 0.0, 2, 1.5, 1]
     assert out.loc[("loose", "backward"), ["balanced", "max_abs_v_mps", "from_tighter"]].tolist() == [1, 0.9, 1]
     assert out.loc[("tight", "forward"), "from_tighter"] == 0
+
+
+def test_a_height_studys_figure_names_each_row_by_its_height_and_only_where_the_mode_has_it():
+    """One variant on several rows: a curve per row named by its COM height, the variant's label
+    as the figure's title, and no legend entry for a row the mode has no points on."""
+    from exobalance.core import figures
+    rows = [(mode, y, x, d, v) for mode, heights in (("single", (0.9, 1.0)), ("double", (0.9,)))
+            for y in heights for x in (-0.1, 0.0) for d, v in (("forward", 1.0 - x), ("backward", -1.0 - x))]
+    envelope = pd.DataFrame(rows, columns=["mode", "com_y_m", "com_x_m", "direction", "v_extreme_mps"])
+    envelope = envelope.assign(variant="rows", label="LLA, two rows", status="balanced", best_start="static")
+    fig = figures.study_boundaries(envelope, "COM height")
+    legends = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
+    assert legends == [["Y = 0.90 m", "Y = 1.00 m"], ["Y = 0.90 m"]]
+    assert fig._suptitle.get_text() == "LLA, two rows"

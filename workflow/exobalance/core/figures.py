@@ -184,12 +184,16 @@ def study_boundaries(envelope, title: str) -> plt.Figure:
     rows = sorted(set(envelope["com_y_m"]))
     curves = [(v, label, y) for v, label in dict.fromkeys(zip(envelope["variant"], envelope["label"])) for y in rows]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    if len(curves) == len(rows) > 1:
+    by_height = len(curves) == len(rows) > 1  # one variant's rows: named by height, the variant in the title
+    if by_height:
         colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, len(rows)))
+        fig.suptitle(curves[0][1])
     for ax, mode in zip(axes[0], modes):
         for k, (variant, label, y) in enumerate(curves):
             part = envelope[(envelope["mode"] == mode) & (envelope["variant"] == variant) & (envelope["com_y_m"] == y)]
-            name = label if len(rows) == 1 else f"{label}, Y = {y:.2f} m"
+            if part.empty:  # a row outside this mode's workspace
+                continue
+            name = label if len(rows) == 1 else f"Y = {y:.2f} m" if by_height else f"{label}, Y = {y:.2f} m"
             color, style = colors[k % len(colors)], LINE_STYLES[(k // len(rows)) % len(LINE_STYLES)]
             for direction, marker in (("forward", "^"), ("backward", "v")):
                 ok = part[(part["direction"] == direction) & (part["status"] == "balanced")].sort_values("com_x_m")
