@@ -10,7 +10,8 @@ def main(smk):
     for (variant, _), path in zip(smk.params.entries, smk.input.tables):
         frames.setdefault(variant, []).append(pd.read_parquet(path))
     paper = smk.params.paper_variants
-    tables = study.compare(frames, spec, paper[0] if paper else None, pd.read_parquet(smk.input.com))
+    tables = study.compare(frames, spec, paper[0] if paper else None, pd.read_parquet(smk.input.com),
+                           smk.params.paper_rows_m)
     stage.write_outputs(smk, tables=tables, texts={"summary": study.summary_markdown(spec["title"], tables)},
                         figures={"figure": figures.study_boundaries(tables["envelopes"], spec["title"])})
 

@@ -228,3 +228,22 @@ def test_a_height_studys_figure_names_each_row_by_its_height_and_only_where_the_
     legends = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
     assert legends == [["Y = 0.90 m", "Y = 1.00 m"], ["Y = 0.90 m"]]
     assert fig._suptitle.get_text() == "LLA, two rows"
+
+
+def test_the_gait_is_tested_at_its_own_height_and_against_the_paper_row_alone():
+    """Single contact rows 0.90 m (|v| <= 1 m/s) and 1.00 m (|v| <= 0.5 m/s) over X in [-0.1, 0.1] m;
+    swing states at Y = 0.95 m with v = 0.6 and 0.7 m/s: inside the interpolated 0.75 m/s at their own
+    height, outside the Y = 1.00 m row alone (the paper's stand-in); a one-row variant gets only the
+    stand-in."""
+    from exobalance.bsb import study
+    rows = [(y, x, d, s * limit) for y, limit in ((0.9, 1.0), (1.0, 0.5)) for x in (-0.1, 0.1)
+            for d, s in (("forward", 1), ("backward", -1))]
+    table = pd.DataFrame([{"mode": "single", "com_y_m": y, "com_x_m": x, "direction": d, "status": "balanced",
+                           "v_extreme_mps": v} for y, x, d, v in rows])
+    com = pd.DataFrame({"t_s": [0.0, 0.1], "phase": "swing", "com_x_m": 0.0, "com_y_m": 0.95,
+                        "com_vx_mps": [0.6, 0.7]})
+    gait = study.gait_inside(com, [table], [1.0]).set_index("against")
+    assert gait.loc["own height", ["rows", "tested_fraction", "inside_fraction"]].tolist() == [2, 1.0, 1.0]
+    assert gait.loc["Y = 1.00 m", ["rows", "tested_fraction", "inside_fraction"]].tolist() == [1, 1.0, 0.0]
+    one_row = study.gait_inside(com, [table[table["com_y_m"] == 1.0]], [1.0])
+    assert one_row["against"].tolist() == ["Y = 1.00 m"] and one_row["inside_fraction"].tolist() == [0.0]

@@ -634,8 +634,10 @@ def test_the_height_study_solves_its_rows_and_tests_the_gait_at_its_own_height(s
     assert sorted(set(env["com_y_m"])) == [0.95, 1.0] and set(env["variant"]) == {"rows"}
     assert (study_run / "results/studies/heights/rows/bsb/single.parquet").is_file()  # not the paper run's
     gait = _study_table(study_run, "heights", "gait_inside")
-    swing = gait[gait["phase"] == "swing"].iloc[0]
+    swing, stand_in = (gait[(gait["phase"] == "swing") & (gait["against"] == against)].iloc[0]
+                       for against in ("own height", "Y = 1.00 m"))
     assert set(gait["phase"]) == {"swing"} and swing["rows"] == 2  # single contact only: the swing phase
+    assert stand_in["rows"] == 1 and stand_in["tested_fraction"] == 1.0  # the paper's row alone, for comparison
     com = pd.read_parquet(study_run / "results/gait/com_trajectory.parquet")
     heights = com.loc[com["phase"] == "swing", "com_y_m"]
     assert swing["tested_fraction"] == pytest.approx(heights.between(0.95, 1.0).mean())

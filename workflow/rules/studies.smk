@@ -169,6 +169,7 @@ rule study_compare:
         entries=lambda wc: study_entries(wc.study),
         paper_variants=lambda wc: [v for v in STUDIES[wc.study]["variants"]
                                    if variant_dir(wc.study, v) == bsb_study.PAPER_BSB_DIR],
+        paper_rows_m=config["workspace"]["bsb_rows_m"],
     log:
         "logs/studies/{study}/study_compare.log",
     script:

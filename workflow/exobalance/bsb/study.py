@@ -146,19 +146,38 @@ def looser_below_tighter(envelope: pd.DataFrame, tighter: dict[str, str], tolera
     return pd.concat(frames, ignore_index=True)
 
 
+def gait_inside(com: pd.DataFrame, tables: list[pd.DataFrame], paper_rows_m) -> pd.DataFrame:
+    """The gait's COM states against a variant's BSBs (its modes' result tables): at their own
+    height, and, where the variant has several rows, also against its paper row alone (the paper's
+    stand-in, on the variant's own grid points), so that the two differ by the height alone.
+    Column `against`: 'own height' or the stand-in row."""
+    by_mode = {t["mode"].iloc[0]: t for t in tables}
+    own = gait_against_rows(com, by_mode)
+    if all(t["com_y_m"].nunique() == 1 for t in by_mode.values()):
+        return own.assign(against=f"Y = {tables[0]['com_y_m'].iloc[0]:.2f} m")
+    stand_in = {m: t[np.isclose(t["com_y_m"].to_numpy()[:, None], paper_rows_m).any(axis=1)] for m, t in by_mode.items()}
+    stand_in = {m: t for m, t in stand_in.items() if t["com_y_m"].nunique() == 1}
+    frames = [own.assign(against="own height")]
+    if stand_in:
+        y = next(iter(stand_in.values()))["com_y_m"].iloc[0]
+        frames.append(gait_against_rows(com, stand_in).assign(against=f"Y = {y:.2f} m"))
+    return pd.concat(frames, ignore_index=True)
+
+
 def compare(frames: dict[str, list[pd.DataFrame]], spec: dict, paper_variant: str | None,
-            com: pd.DataFrame) -> dict[str, pd.DataFrame]:
+            com: pd.DataFrame, paper_rows_m) -> dict[str, pd.DataFrame]:
     """Stage study_compare's tables from each variant's result tables (`frames`: variant -> its
-    modes' tables), the study's spec and the gait's COM trajectory: envelopes, ranges,
-    against_paper, nesting, binding (limits) and gait (inside), each with the variants' labels."""
+    modes' tables), the study's spec, the gait's COM trajectory and the paper run's BSB rows:
+    envelopes, ranges, against_paper, nesting, binding (limits) and gait (inside, gait_inside),
+    each with the variants' labels."""
     labels = {name: variant["label"] for name, variant in spec["variants"].items()}
     joined = {v: pd.concat(f, ignore_index=True) for v, f in frames.items()}
     envelope = envelopes(joined, labels)
     tighter = {name: v["tighter"] for name, v in spec["variants"].items() if v.get("tighter")}
     binding = pd.concat([binding_limits(t).assign(variant=v, label=labels[v]) for v, t in joined.items()],
                         ignore_index=True)
-    gait = pd.concat([gait_against_rows(com, {t["mode"].iloc[0]: t for t in frames[v]}).assign(variant=v, label=labels[v])
-                      for v in frames], ignore_index=True)
+    gait = pd.concat([gait_inside(com, frames[v], paper_rows_m).assign(variant=v, label=labels[v]) for v in frames],
+                     ignore_index=True)
     return {"envelopes": envelope, "ranges": ranges(envelope), "against_paper": against(envelope, paper_variant),
             "nesting": looser_below_tighter(envelope, tighter), "binding": binding, "gait": gait}
 
@@ -192,5 +211,5 @@ def summary_markdown(title: str, tables: dict[str, pd.DataFrame]) -> str:
     if len(gait):
         g = gait.assign(inside=gait["inside_fraction"].round(3), tested=gait["tested_fraction"].round(3))
         out += ["The gait's COM states inside the BSB (fraction of the phase):", "",
-                markdown_table(g[["label", "phase", "bsb_mode", "rows", "tested", "inside"]]), ""]
+                markdown_table(g[["label", "phase", "bsb_mode", "against", "rows", "tested", "inside"]]), ""]
     return "\n".join(out)
