@@ -538,9 +538,10 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
     assert differences == []
 
 
-# the studies on the smoke config, on one point of the single contact row (the smoke variant of each)
+# the studies on the smoke config, on one point of the single contact row (the smoke variant of each):
+# X = -0.05 m, whose forward sweep solution passes the check alone (at X = 0 it needs a neighbour)
 STUDY_SMOKE = """bsb:
-  x_window_m: [-0.01, 0.01]
+  x_window_m: [-0.06, -0.04]
   refine: {parts: 1}
 studies:
   friction: {modes: [single]}
