@@ -2,8 +2,8 @@
 # on every 2 cm grid row from COM Y = 0.90 to 1.04 m (the rows the gait's COM passes through), and
 # the gait's COM state tested against the boundary at its own height instead of the paper's
 # Y = 1.00 m stand-in. Eight rows are eight times the paper run's BSB work: on 2 cores the study
-# solves every other point of each row (bsb.grid_stride 2; set 1 for the full grid, e.g. on a
-# cluster). Run: make study STUDY=heights (docs/studies.md).
+# solves every other point of each row (bsb.grid_stride 2; about 1.5 h; set 1 for the full grid,
+# e.g. on a cluster). Run: make study STUDY=heights (docs/studies.md).
 studies:
   heights:
     title: COM height
