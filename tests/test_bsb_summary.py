@@ -227,7 +227,7 @@ def test_a_height_studys_figure_names_each_row_by_its_height_and_only_where_the_
     fig = figures.study_boundaries(envelope, "COM height")
     legends = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
     assert legends == [["Y = 0.90 m", "Y = 1.00 m"], ["Y = 0.90 m"]]
-    assert fig._suptitle.get_text() == "LLA, two rows"
+    assert fig.get_suptitle() == "LLA, two rows"
 
 
 def test_the_gait_is_tested_at_its_own_height_and_against_the_paper_row_alone():

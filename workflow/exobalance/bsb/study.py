@@ -150,17 +150,16 @@ def gait_inside(com: pd.DataFrame, tables: list[pd.DataFrame], paper_rows_m) -> 
     """The gait's COM states against a variant's BSBs (its modes' result tables): at their own
     height, and, where the variant has several rows, also against its paper row alone (the paper's
     stand-in, on the variant's own grid points), so that the two differ by the height alone.
-    Column `against`: 'own height' or the stand-in row."""
+    Column `against`: 'own height' or the row tested against."""
     by_mode = {t["mode"].iloc[0]: t for t in tables}
-    own = gait_against_rows(com, by_mode)
-    if all(t["com_y_m"].nunique() == 1 for t in by_mode.values()):
-        return own.assign(against=f"Y = {tables[0]['com_y_m'].iloc[0]:.2f} m")
-    stand_in = {m: t[np.isclose(t["com_y_m"].to_numpy()[:, None], paper_rows_m).any(axis=1)] for m, t in by_mode.items()}
-    stand_in = {m: t for m, t in stand_in.items() if t["com_y_m"].nunique() == 1}
-    frames = [own.assign(against="own height")]
-    if stand_in:
-        y = next(iter(stand_in.values()))["com_y_m"].iloc[0]
-        frames.append(gait_against_rows(com, stand_in).assign(against=f"Y = {y:.2f} m"))
+    rows = sorted(set().union(*(t["com_y_m"] for t in tables)))
+    if len(rows) == 1:
+        return gait_against_rows(com, by_mode).assign(against=f"Y = {rows[0]:.2f} m")
+    frames = [gait_against_rows(com, by_mode).assign(against="own height")]
+    for y in (y for y in rows if np.isclose(y, paper_rows_m).any()):
+        paper_row = {m: t[np.isclose(t["com_y_m"], y)] for m, t in by_mode.items()}
+        paper_row = {m: t for m, t in paper_row.items() if len(t)}  # a mode's rows may end below it
+        frames.append(gait_against_rows(com, paper_row).assign(against=f"Y = {y:.2f} m"))
     return pd.concat(frames, ignore_index=True)
 
 
