@@ -598,7 +598,9 @@ def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
             balanced = tight.index[tight["status"] == "balanced"]
             assert len(balanced) > 0  # the comparison is not empty
             d = np.where(balanced == "forward", 1.0, -1.0)
-            assert np.all(d * env.loc[looser].loc[balanced, "v_extreme_mps"] >= d * tight.loc[balanced, "v_extreme_mps"])
+            # a kept tighter optimum's v is its objective evaluated again: equal up to rounding
+            assert np.all(d * env.loc[looser].loc[balanced, "v_extreme_mps"]
+                          >= d * tight.loc[balanced, "v_extreme_mps"] - 1e-9)
 
 
 @pytest.mark.parametrize("study_text, message", [
