@@ -61,6 +61,19 @@ def test_mesh_basis_is_a_partition_of_unity_with_consistent_derivatives():
     assert len(times) == 4 * 3 + 1 and times[0] == 0 and times[-1] == SMALL.horizon
 
 
+
+def test_local_basis_holds_every_nonzero_basis_value_at_its_knot_interval():
+    """mesh.local_basis (the compiled point derivatives' basis values) against the full basis: at
+    the collocation times, the knots included, and between them."""
+    times = np.r_[SMALL.collocation_times(), np.linspace(0, SMALL.horizon, 41)]
+    first, values = SMALL.local_basis(times)
+    for d in range(3):
+        rebuilt = np.zeros((len(times), SMALL.n_control))
+        for k, j in enumerate(first):
+            rebuilt[k, j:j + SMALL.degree + 1] = values[k, d]
+        np.testing.assert_array_equal(rebuilt, SMALL.basis(times, d))
+    assert first[0] == 0 and first[-1] == SMALL.intervals - 1
+
 def _upright_near(planar_chain, contact, point):
     reach = ws.COMReach(planar_chain, contact)
     q = reach.solve(np.asarray(point), np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
@@ -365,7 +378,7 @@ def test_margins_move_every_inequality_inside_its_limit(parts, planar_chain):
 
 @pytest.mark.parametrize("mode", ["single", "double"])
 def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, mode):
-    """The pipeline's NLP (compiled point derivatives, A' blockdiag(H_k) A) against the same NLP
+    """The pipeline's NLP (compiled point derivatives in the control values, gathered and summed) against the same NLP
     differentiated by CasADi (expanded to SX): constraints, Jacobian and Hessian of the Lagrangian
     at random points, multipliers and both directions."""
     geometry, problem, _, _ = parts

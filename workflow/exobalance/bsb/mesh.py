@@ -46,6 +46,22 @@ class Mesh:
             out[:, j] = spline.derivative(derivative)(times) if derivative else spline(times)
         return np.nan_to_num(out)
 
+    def local_basis(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """(first, values): at times[k] only the basis functions first[k] .. first[k] + degree can
+        be nonzero (those of its knot interval; t_f counts to the last one), and values[k, d, j]
+        is the d-th derivative (d = 0, 1, 2) of function first[k] + j there."""
+        times = np.asarray(times, float)
+        first = np.minimum(np.searchsorted(self.breakpoints, times, side="right") - 1, self.intervals - 1)
+        local = first[:, None] + np.arange(self.degree + 1)[None, :]
+        values = np.empty((len(times), 3, self.degree + 1))
+        for d in range(3):
+            full = self.basis(times, d)
+            values[:, d, :] = np.take_along_axis(full, local, axis=1)
+            np.put_along_axis(full, local, 0.0, axis=1)
+            if np.any(full):
+                raise AssertionError("a basis function is nonzero outside its knot intervals")
+        return first, values
+
     def spline(self, control: np.ndarray) -> BSpline:
         """The trajectory with control points `control` (n_control x k)."""
         return BSpline(self.knots, control, self.degree)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from exobalance.bsb.linear_solver import LinearSolver, time_order
 from exobalance.bsb.mesh import Mesh
@@ -109,8 +110,9 @@ class BSBProblem:
     At collocation point k the constraints depend on z_k = (u, u', u'', trailing wrench) = A_k x
     only, linear in the control points x.
     assembly: how the derivatives IPOPT needs are made:
-      'compiled'  C code for the point constraints, their Jacobian and the Hessian of lambda' g in
-                  z (small: 15-21 variables), assembled as A' blockdiag(H_k) A (the pipeline's);
+      'compiled'  C code for the point constraints g(z) and, in the control values c of the
+                  point's knot interval (z = B c), g's Jacobian and the Hessian of lambda' g,
+                  gathered and summed into the NLP's (the pipeline's);
       'expanded'  CasADi's automatic derivatives of the NLP expanded to SX (the reference);
       'plain'     CasADi's automatic derivatives of the MX NLP (the benchmark's baseline).
     A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers."""
@@ -145,6 +147,7 @@ class BSBProblem:
         self.n_x = n * (self.n_u + self.n_wrench)
         self.n_z = 3 * self.n_u + self.n_wrench
         self.collocation = self._collocation_matrix(times)
+        self.control_index, self.local_basis = self._local_collocation()
         self.point, self.lbg_point, self.ubg_point = self._point_constraints(self.margins)
         self.boundary = self._boundary()
         self.lbg, self.ubg = self._bounds(self.lbg_point, self.ubg_point)
@@ -229,31 +232,130 @@ class BSBProblem:
                           ["x", "p"], ["f", "g"])
         if assembly != "compiled":
             return (nlp.expand() if assembly == "expanded" else nlp), {}
-        A, n_z, n_b = self.collocation, self.n_z, g_boundary.shape[0]
-        jac_points = ca.diagcat(*ca.horzsplit(jacobian.map(n_points)(Z), n_z)) @ A
-        g = nlp(x, p)[1]
-        jac_g = ca.Function("jac_g", [x, p], [g, ca.vertcat(ca.jacobian(g_boundary, x), jac_points)],
-                            ["x", "p"], ["g", "jac_g_x"])
+        n_b = g_boundary.shape[0]
+        controls = ca.reshape(x[self.control_index.ravel().tolist()], self.control_index.shape[1], n_points)
+        basis = ca.DM(self.local_basis.reshape(n_points, -1).T)
+        jacobian_pattern, hessian_pattern = self._structural_products()
+        jac_g = ca.Function("jac_g", [x, p], [nlp(x, p)[1], self._gathered_jacobian(
+            ca.jacobian(g_boundary, x), jacobian.map(n_points)(controls, basis), jacobian.sparsity_out(0),
+            jacobian_pattern)], ["x", "p"], ["g", "jac_g_x"])
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp.numel_out(1))
         multipliers = ca.reshape(lam_g[n_b:], len(self.lbg_point), n_points)
-        hess_points = A.T @ ca.diagcat(*ca.horzsplit(hessian.map(n_points)(Z, multipliers), n_z)) @ A
         lagrangian = lam_f * objective + ca.dot(lam_g[:n_b], g_boundary)
-        hess_boundary = ca.hessian(lagrangian, x)[0]
-        hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [ca.triu(hess_points + hess_boundary)],
+        hess_l = self._summed_hessian(ca.triu(ca.hessian(lagrangian, x)[0]),
+                                      hessian.map(n_points)(controls, basis, multipliers), hessian.sparsity_out(0),
+                                      hessian_pattern)
+        hess_lag = ca.Function("hess_lag", [x, p, lam_f, lam_g], [hess_l],
                                ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
         # nlp_grad (for lam_p) would differentiate g again, through the compiled function: it has no derivatives
         return nlp, {"jac_g": jac_g, "hess_lag": hess_lag, "no_nlp_grad": True,
                              "calc_lam_p": False}
 
+    def _local_collocation(self):
+        """(control_index, local_basis): at collocation point k, z_k depends on the control points
+        of its knot interval only, x[control_index[k]] (coordinate by coordinate, degree + 1 each),
+        through the basis values local_basis[k] (3 derivatives x degree + 1, mesh.local_basis)."""
+        first, values = self.mesh.local_basis(self.mesh.collocation_times())
+        span, n = self.mesh.degree + 1, self.mesh.n_control
+        coordinates = np.arange(self.n_u + self.n_wrench)
+        index = (coordinates[None, :, None] * n + first[:, None, None] + np.arange(span)[None, None, :])
+        return index.reshape(len(first), -1), values
+
+    def _z_of_controls(self, c, b):
+        """z = B(b) c at one point: c its interval's control values (coordinate by coordinate),
+        b its local basis values (row by row: derivative d's degree + 1 values, d = 0, 1, 2)."""
+        span = self.mesh.degree + 1
+
+        def spline(coordinate, derivative):
+            return ca.dot(b[span * derivative:span * (derivative + 1)], c[span * coordinate:span * (coordinate + 1)])
+
+        rows = [spline(i, d) for d in range(3) for i in range(self.n_u)]
+        rows += [spline(self.n_u + i, 0) for i in range(self.n_wrench)]
+        return ca.vertcat(*rows)
+
     def _compiled_point_functions(self):
-        """The point constraints g(z), their Jacobian and the Hessian of lambda' g, compiled."""
+        """Compiled: the point constraints g(z); at a point with z = B c (`_z_of_controls`), the
+        Jacobian of g in c and the upper triangle of the Hessian of lambda' g in c, so that the
+        NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (measured: half the
+        evaluation time of the products blockdiag(J_k) A and A' blockdiag(H_k) A). Common
+        subexpressions are eliminated first (a third fewer operations)."""
         z, lam = ca.SX.sym("z", self.n_z), ca.SX.sym("lam", len(self.lbg_point))
+        c = ca.SX.sym("c", self.control_index.shape[1])
+        b = ca.SX.sym("b", self.local_basis[0].size)
         g = self.point(z)
+        jacobian = ca.Function("jacobian", [z], [ca.jacobian(g, z)])
+        hessian = ca.Function("hessian", [z, lam], [ca.hessian(ca.dot(lam, g), z)[0]])
+        z_c = self._z_of_controls(c, b)
+        B = ca.jacobian(z_c, c)
         name = f"bsb_{self.contact.mode}"
-        functions = [ca.Function(f"{name}_g", [z], [g]), ca.Function(f"{name}_jac", [z], [ca.jacobian(g, z)]),
-                     ca.Function(f"{name}_hess", [z, lam], [ca.hessian(ca.dot(lam, g), z)[0]])]
+        functions = [ca.Function(f"{name}_g", [z], [ca.cse(g)]),
+                     ca.Function(f"{name}_jac", [c, b], [ca.cse(ca.mtimes(jacobian(z_c), B))]),
+                     ca.Function(f"{name}_hess", [c, b, lam], [ca.cse(ca.triu(ca.mtimes([B.T, hessian(z_c, lam), B])))])]
+        self._point_jacobian_in_z = jacobian.sparsity_out(0)
+        self._point_hessian_in_z = hessian.sparsity_out(0)
         compiled = codegen.compile_functions(functions, name)
         return [compiled[f.name()] for f in functions]
+
+    def _structural_products(self):
+        """The sparsity patterns (scipy CSC) of blockdiag(J_k) A and triu(A' blockdiag(H_k) A): the
+        NLP's derivatives keep exactly these nonzeros (those of a basis value that is zero at a
+        point, at the knots, are zero and left out)."""
+        n_points = self.collocation.shape[0] // self.n_z
+        A = _pattern(self.collocation.sparsity())
+        jacobian = (sp.block_diag([_pattern(self._point_jacobian_in_z)] * n_points, format="csc") @ A).tocsc()
+        hessian = sp.triu(A.T @ sp.block_diag([_pattern(self._point_hessian_in_z)] * n_points) @ A).tocsc()
+        for m in (jacobian, hessian):
+            m.sort_indices()
+        return jacobian, hessian
+
+    def _gathered_jacobian(self, boundary: ca.MX, points: ca.MX, point_sparsity: ca.Sparsity,
+                           points_pattern) -> ca.MX:
+        """The NLP Jacobian: the boundary rows' Jacobian over the points' rows (`points_pattern`),
+        its nonzeros gathered in one step from the boundary's and the mapped point Jacobians'
+        (`points`, each of point_sparsity; a vertcat of sparse matrices costs two transposes)."""
+        n_b, n_rows = boundary.shape[0], len(self.lbg_point)
+        target = sp.vstack([_pattern(boundary.sparsity()), points_pattern], format="csc")
+        target.sort_indices()
+        rows, cols = _triplets(target)
+        source = np.empty(target.nnz, dtype=np.int64)
+        top = rows < n_b
+        source[top] = _nonzero_positions(boundary.sparsity())[rows[top], cols[top]]
+        point, local_row = np.divmod(rows[~top] - n_b, n_rows)
+        local = _nonzero_positions(point_sparsity)[local_row, self._local_column(point, cols[~top])]
+        if np.any(local < 0):
+            raise AssertionError("a nonzero of the NLP Jacobian is not one of the point Jacobians'")
+        source[~top] = boundary.nnz() + point * point_sparsity.nnz() + local
+        return ca.MX(_sparsity(target), ca.vertcat(boundary.nz[:], points.nz[:])[source.tolist()])
+
+    def _summed_hessian(self, boundary: ca.MX, points: ca.MX, point_sparsity: ca.Sparsity, points_pattern) -> ca.MX:
+        """The upper triangle of the NLP's Hessian of the Lagrangian: the boundary part's (`boundary`,
+        upper triangle) plus the points', each nonzero summed by one constant sparse matrix from theirs
+        (`points`: the mapped point Hessians, each of point_sparsity; entries outside points_pattern
+        are products with a zero basis value, zero, and left out)."""
+        target = ((points_pattern + _pattern(boundary.sparsity())) != 0).astype(float).tocsc()
+        target.sort_indices()
+        rows, cols = _triplets(target)
+        where = -np.ones(target.shape, dtype=np.int64)
+        where[rows, cols] = np.arange(target.nnz)
+        r, c = _triplets(_pattern(boundary.sparsity()))
+        destination = [where[r, c]]
+        r, c = (np.asarray(v) for v in point_sparsity.get_triplet())
+        destination.append(where[self.control_index[:, r], self.control_index[:, c]].ravel())
+        destination = np.concatenate(destination)
+        kept = np.flatnonzero(destination >= 0)
+        summation = sp.csc_matrix((np.ones(len(kept)), (destination[kept], kept)), shape=(target.nnz, len(destination)))
+        summation.sort_indices()
+        values = ca.mtimes(ca.DM(_sparsity(summation), summation.data), ca.vertcat(boundary.nz[:], points.nz[:]))
+        return ca.MX(_sparsity(target), values)
+
+    def _local_column(self, point: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """The column of NLP variable `cols` among the control values of collocation point `point`."""
+        span = self.mesh.degree + 1
+        coordinate, control = np.divmod(cols, self.mesh.n_control)
+        offset = control - self.control_index[point, 0]
+        if np.any((offset < 0) | (offset >= span)):
+            raise AssertionError("a point's constraint depends on a control point outside its interval")
+        return coordinate * span + offset
 
     def _lift(self) -> ca.Function:
         """(u, u', u'') -> (q, q', q''): identity in single contact, the closed chain in double."""
@@ -392,3 +494,27 @@ class BSBProblem:
         Q, Qd, Qdd = (np.asarray(v).T for v in lifted)
         W = w(times) if w is not None else np.zeros((len(times), 3))
         return Q, Qd, Qdd, W
+
+
+def _sparsity(matrix) -> ca.Sparsity:
+    """The CasADi sparsity of a scipy CSC matrix (sorted indices)."""
+    return ca.Sparsity(matrix.shape[0], matrix.shape[1], matrix.indptr.tolist(), matrix.indices.tolist())
+
+
+def _pattern(sparsity: ca.Sparsity):
+    """A CasADi sparsity as a scipy CSC matrix of ones."""
+    r, c = sparsity.get_triplet()
+    return sp.csc_matrix((np.ones(len(r)), (r, c)), shape=(sparsity.size1(), sparsity.size2()))
+
+
+def _triplets(matrix) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of a scipy CSC matrix's nonzeros, in its (column-major) order."""
+    return matrix.indices, np.repeat(np.arange(matrix.shape[1]), np.diff(matrix.indptr))
+
+
+def _nonzero_positions(sparsity: ca.Sparsity) -> np.ndarray:
+    """(rows x cols) array: the nonzero number of each entry of `sparsity`, -1 for a structural zero."""
+    r, c = sparsity.get_triplet()
+    positions = -np.ones((sparsity.size1(), sparsity.size2()), dtype=np.int64)
+    positions[r, c] = np.arange(len(r))
+    return positions
