@@ -109,6 +109,17 @@ def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
 
 
+
+def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
+    """A trajectory that cannot be evaluated (here a NaN control point of the stance knee) fails
+    the check instead of being skipped where its values are NaN."""
+    _, problem, pin_model, contact = parts
+    point = (0.0, 0.98)
+    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x[problem.mesh.n_control + 2] = np.nan
+    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    assert result["max_violation"] == np.inf
+
 def test_a_swing_toe_below_the_ground_is_rejected(parts, planar_chain, params):
     """Standing still in the toe-off pose (trailing metatarsal point on the ground, heel up 0.9 rad):
     in single contact the swing foot's straight plate has its front edge c sin(0.9) = 6.3 cm below

@@ -45,60 +45,73 @@ class Tolerances:
 def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interval: int,
           tolerances: Tolerances) -> dict:
     """Violations per category, max_violation, final vertical ground reaction, initial COM velocity,
-    of the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`."""
+    of the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`. Pinocchio runs
+    time by time; the limits are then evaluated on all times at once. A NaN counts as an infinite
+    violation."""
     mesh, chain = problem.mesh, problem.chain
     t = mesh.collocation_times(points_per_interval)
     Q, Qd, Qdd, W = problem.states(x, t)
-    data = pin_model.createData()
+    wrench, tau, heights, metatarsal = _pinocchio_along(problem, pin_model, Q, Qd, Qdd, W)
+    fx, fy, mz = wrench.T
     lim, geometry = problem.limits, problem.geometry
-    clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
-    metatarsal = pin_model.getFrameId("left_metatarsal")
-    bodies = [pin_model.getFrameId(f"link{k}_end") for k in range(1, 8)]
     worst = dict.fromkeys(CATEGORIES, 0.0)
 
-    def record(name, value):
-        worst[name] = max(worst[name], float(value))
+    def record(name, values):
+        value = float(np.max(values)) if np.size(values) else 0.0
+        worst[name] = max(worst[name], np.inf if np.isnan(value) else value)
 
     lower, upper = chain.params.lower, chain.params.upper
     scales = problem.limit_scales  # the NLP's limits: the model's times these
     friction, heel_a, toe_b = lim.friction * scales["friction"], lim.heel_a * scales["heel_cop"], lim.toe_b * scales["toe_cop"]
-    for k in range(len(t)):
-        q, qd, qdd, w = Q[k], Qd[k], Qdd[k], W[k]
-        qf = pm.full_configuration(q)
-        pin.framesForwardKinematics(pin_model, data, qf)
-        fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
-        if problem.double:
-            at = data.oMf[metatarsal].translation
-            f_world = pin.SE3(np.eye(3), at).act(pin.Force(np.r_[w[:2], 0.0], np.array([0.0, 0.0, w[2]])))
-            fext[7] = data.oMi[7].actInv(f_world)
-        tau_full = pin.rnea(pin_model, data, qf, pm.full_velocity(qd), pm.full_velocity(qdd), fext)
-        fx, fy, mz = tau_full[:3]
-        tau = tau_full[3:]
-        for j, joint in enumerate(problem.joints):
-            state = problem.scaled_actuator_state(joint, q[j], qd[j], tau[j])
-            record("actuator_limit", max(problem.actuator.limits(*state), default=0.0))
-        record("joint_limit", max(np.max(lower - q), np.max(q - upper)))
-        record("leading_contact_force", max(-fy, abs(fx) - friction * fy))
-        # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would
-        # lack (Nm), well defined also when the foot carries almost no load
-        record("leading_cop", max(mz - toe_b * fy, -heel_a * fy - mz))
-        heights = [data.oMf[b].translation[1] for b in bodies]
-        heights += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
-        heights += [data.oMf[f].translation[1] for f in clearance]
-        record("ground_clearance", -min(heights))
-        if problem.double:
-            pin_error = data.oMf[metatarsal].translation[:2] - [geometry.metatarsal_x, 0.0]
-            record("trailing_pin", np.abs(pin_error).max())
-            pitch = heel_up_angle(np.sum(q) + chain.params.fixed_joint_1_rad)
-            record("trailing_pitch", max(-pitch, pitch - geometry.max_heel_up))
-            record("trailing_contact_force", max(-w[1], abs(w[0]) - friction * w[1]))
-            record("trailing_cop", max(w[2] - lim.patch_c * scales["trailing_patch_cop"] * w[1], -w[2]))
-    final_fy = float(fy + W[-1][1])  # leading plus trailing vertical reaction at t_f
+    for j, joint in enumerate(problem.joints):
+        state = problem.scaled_actuator_state(joint, Q[:, j], Qd[:, j], tau[:, j])
+        record("actuator_limit", [np.max(limit) for limit in problem.actuator.limits(*state)])
+    record("joint_limit", np.r_[(lower - Q).ravel(), (Q - upper).ravel()])
+    record("leading_contact_force", np.maximum(-fy, np.abs(fx) - friction * fy))
+    # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would
+    # lack (Nm), well defined also when the foot carries almost no load
+    record("leading_cop", np.maximum(mz - toe_b * fy, -heel_a * fy - mz))
+    record("ground_clearance", -heights)
+    if problem.double:
+        record("trailing_pin", np.abs(metatarsal - [geometry.metatarsal_x, 0.0]))
+        pitch = heel_up_angle(Q.sum(axis=1) + chain.params.fixed_joint_1_rad)
+        record("trailing_pitch", np.maximum(-pitch, pitch - geometry.max_heel_up))
+        record("trailing_contact_force", np.maximum(-W[:, 1], np.abs(W[:, 0]) - friction * W[:, 1]))
+        record("trailing_cop", np.maximum(W[:, 2] - lim.patch_c * scales["trailing_patch_cop"] * W[:, 1], -W[:, 2]))
+    final_fy = float(fy[-1] + W[-1][1])  # leading plus trailing vertical reaction at t_f
+    data = pin_model.createData()
     com0 = pin.centerOfMass(pin_model, data, pm.full_configuration(Q[0]), pm.full_velocity(Qd[0]))
-    record("initial_com", np.abs(com0[:2] - np.asarray(point)).max())
+    record("initial_com", np.abs(com0[:2] - np.asarray(point)))
     v0 = float(data.vcom[0][0])
-    record("final_rest", max(np.abs(Qd[-1]).max(), np.abs(Qdd[-1]).max()))
+    record("final_rest", np.r_[np.abs(Qd[-1]), np.abs(Qdd[-1])])
     ratios = {name: worst[name] / getattr(tolerances, CATEGORIES[name][1]) for name in worst}
     return {"violations": worst, "max_violation": max(ratios.values()),
             "worst_category": max(ratios, key=ratios.get), "final_vertical_reaction_N": final_fy,
             "v_check_mps": v0}
+
+
+def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
+    """Pinocchio at each time: the leading foot's ground wrench (fx, fy, mz: the planar root's
+    RNEA torque), the joint torques, the heights of the body frames, the links' centres of mass
+    and the clearance points (one row per time), and the trailing metatarsal point's position."""
+    data = pin_model.createData()
+    clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
+    metatarsal = pin_model.getFrameId("left_metatarsal")
+    frames = [pin_model.getFrameId(f"link{k}_end") for k in range(1, 8)] + clearance
+    levers = [(j, pin_model.inertias[j].lever) for j in range(1, pin_model.njoints)]
+    wrench, tau = np.empty((len(Q), 3)), np.empty((len(Q), Q.shape[1]))
+    heights, at_metatarsal = np.empty((len(Q), len(frames) + len(levers))), np.empty((len(Q), 2))
+    for k in range(len(Q)):
+        qf = pm.full_configuration(Q[k])
+        pin.framesForwardKinematics(pin_model, data, qf)
+        fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
+        at_metatarsal[k] = data.oMf[metatarsal].translation[:2]
+        if problem.double:
+            f_world = pin.SE3(np.eye(3), data.oMf[metatarsal].translation).act(
+                pin.Force(np.r_[W[k, :2], 0.0], np.array([0.0, 0.0, W[k, 2]])))
+            fext[7] = data.oMi[7].actInv(f_world)
+        tau_full = pin.rnea(pin_model, data, qf, pm.full_velocity(Qd[k]), pm.full_velocity(Qdd[k]), fext)
+        wrench[k], tau[k] = tau_full[:3], tau_full[3:]
+        heights[k, :len(frames)] = [data.oMf[f].translation[1] for f in frames]
+        heights[k, len(frames):] = [data.oMi[j].act(lever)[1] for j, lever in levers]
+    return wrench, tau, heights, at_metatarsal
