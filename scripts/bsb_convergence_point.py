@@ -17,7 +17,7 @@ def main(smk):
     meshes = {mode: [bsb.Mesh.from_config(m)
                      for m in study["meshes"] if mode in m.get("modes", ["single", "double"])]}
     reported = {mode: bsb.Mesh.from_config(config["bsb"]["refine"][mode])}
-    solutions = {"sweep": {mode: (bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]), pd.concat(map(pd.read_parquet, smk.input.sweep)))},
+    solutions = {"sweep": {mode: (bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]), pd.read_parquet(smk.input.sweep))},
                  "refined": {mode: (reported[mode], pd.read_parquet(smk.input.refined))}}
     table, starts = bsb_convergence.study(setup, grids, solutions, [point], meshes, reported, study["relative_change"],
                                   bsb.near_start_options(config["bsb"], study))

@@ -190,17 +190,24 @@ rule bsb_summary:
         "../../scripts/bsb_summary.py"
 
 
-def convergence_mode(wildcards):
-    return config["bsb"]["convergence"]["points"][int(wildcards.point)]["mode"]
+def convergence_point(wildcards):
+    return config["bsb"]["convergence"]["points"][int(wildcards.point)]
+
+
+def convergence_row(kind):
+    """The input of bsb_convergence_point: the trajectories of its point's own row and direction
+    (`kind`: the sweep's or the refined), so that it starts as soon as that row is refined."""
+    suffix = {"sweep": "", "refined": "_refined"}[kind]
+    return lambda wc: "results/bsb/{mode}_{direction}{suffix}_trajectories.parquet".format(
+        suffix=suffix, **convergence_point(wc))
 
 
 rule bsb_convergence_point:
     input:
         **bsb_tables(config),
-        grid=lambda wc: f"results/workspace/{convergence_mode(wc)}_grid.parquet",
-        sweep=lambda wc: expand("results/bsb/{mode}_{direction}_trajectories.parquet", mode=convergence_mode(wc),
-                                direction=DIRECTIONS),
-        refined=lambda wc: f"results/bsb/{convergence_mode(wc)}_trajectories.parquet",
+        grid=lambda wc: f"results/workspace/{convergence_point(wc)['mode']}_grid.parquet",
+        sweep=convergence_row("sweep"),
+        refined=convergence_row("refined"),
     output:
         table=report("results/bsb/convergence_{point}.parquet", caption="../report/bsb_convergence.rst",
                      category="BSB"),
