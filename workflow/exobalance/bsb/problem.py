@@ -142,12 +142,12 @@ class BSBProblem:
         self.double = contact.mode == "double"
         self.weight = chain.params.weight
         self.lift = self._lift()
-        n, times = mesh.n_control, mesh.collocation_times()
+        n = mesh.n_control
         self.n_u, self.n_wrench = (4, 3) if self.double else (6, 0)
         self.n_x = n * (self.n_u + self.n_wrench)
         self.n_z = 3 * self.n_u + self.n_wrench
-        self.collocation = self._collocation_matrix(times)
         self.control_index, self.local_basis = self._local_collocation()
+        self.collocation = self._collocation_matrix()
         self.point, self.lbg_point, self.ubg_point = self._point_constraints(self.margins)
         self.boundary = self._boundary()
         self.lbg, self.ubg = self._bounds(self.lbg_point, self.ubg_point)
@@ -189,17 +189,23 @@ class BSBProblem:
         return (np.r_[np.zeros(n_boundary), np.tile(lower_point, n_points)],
                 np.r_[np.zeros(n_boundary), np.tile(upper_point, n_points)])
 
-    def _collocation_matrix(self, times) -> ca.DM:
-        """A (n_z len(times) x n_x, sparse): z_k = A[k n_z:(k + 1) n_z] x. The control points are
-        stored coordinate by coordinate (x = vec of the n_control x n_u matrix, then the wrench's)."""
-        B = [self.mesh.basis(times, k) for k in range(3)]
-        blocks = [np.kron(np.eye(self.n_u), b[:, None, :]) for b in B]  # len(times) x n_u x n_u n
-        rows = np.concatenate(blocks, axis=1)
-        if self.double:
-            wrench = np.kron(np.eye(3), B[0][:, None, :])
-            rows = np.concatenate([np.pad(rows, ((0, 0), (0, 0), (0, 3 * B[0].shape[1]))),
-                                   np.pad(wrench, ((0, 0), (0, 0), (rows.shape[2], 0)))], axis=1)
-        return ca.DM(ca.sparsify(ca.DM(rows.reshape(-1, self.n_x))))
+    def _collocation_matrix(self) -> ca.DM:
+        """A (n_z len(times) x n_x, sparse): z_k = A[k n_z:(k + 1) n_z] x, from the points' local
+        basis values (`_local_collocation`; the basis values that vanish left out). The control
+        points are stored coordinate by coordinate (x = vec of the n_control x n_u matrix, then
+        the wrench's)."""
+        n_points, span = len(self.control_index), self.mesh.degree + 1
+        # z's rows: (u, u', u'') of each coordinate, then the wrench's values
+        coordinate = np.r_[np.tile(np.arange(self.n_u), 3), self.n_u + np.arange(self.n_wrench)]
+        derivative = np.r_[np.repeat(np.arange(3), self.n_u), np.zeros(self.n_wrench, dtype=int)]
+        controls = self.control_index.reshape(n_points, -1, span)[:, coordinate, :]
+        values = self.local_basis[:, derivative, :]
+        rows = np.broadcast_to((np.arange(n_points)[:, None] * self.n_z + np.arange(self.n_z)[None, :])[:, :, None],
+                               values.shape)
+        kept = values != 0.0
+        A = sp.csc_matrix((values[kept], (rows[kept], controls[kept])), shape=(n_points * self.n_z, self.n_x))
+        A.sort_indices()
+        return ca.DM(_sparsity(A), A.data)
 
     def _split(self, z):
         """(u, u', u'', trailing wrench) of a point's z (the wrench is zero in single contact)."""
