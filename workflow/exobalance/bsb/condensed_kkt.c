@@ -42,6 +42,7 @@ typedef struct {
   int *row_start, *row_slot;             /* per row: the group slot of each of its entries */
   int *row_entry;                        /* ... and the entry's index in A */
   double *row_value;                     /* ... and its value (per factorization) */
+  int *row_target;                       /* ... and its variable's envelope position (per factorization) */
   int *row_group, *group_start, *group_rank; /* per group: the ranks of its variables */
   /* per factorization */
   double *d, *sigma, *coupling;          /* per row: effective diagonal; per slack: diagonal, coupling */
@@ -78,7 +79,7 @@ static void free_state(State *s) {
   if (!s) return;
   void *arrays[] = {s->irn, s->icn, s->order, s->rank, s->var_first, s->row_of, s->row_index, s->slack_index,
                     s->slack_row, s->slack_number, s->has_slack,
-                    s->row_min, s->row_max, s->by_max, s->row_start, s->row_slot, s->row_entry, s->row_value, s->row_group,
+                    s->row_min, s->row_max, s->by_max, s->row_start, s->row_slot, s->row_entry, s->row_value, s->row_target, s->row_group,
                     s->group_start, s->group_rank, s->d, s->sigma, s->coupling, s->kept, s->pos_var, s->pos_row,
                     s->first, s->env_start, s->env, s->D, s->group_block, s->group_rows};
   for (size_t k = 0; k < sizeof(arrays) / sizeof(arrays[0]); k++) free(arrays[k]);
@@ -158,6 +159,7 @@ static int analyse(State *s) {
   s->row_entry = malloc(sizeof(int) * (total > 0 ? total : 1));
   s->row_slot = malloc(sizeof(int) * (total > 0 ? total : 1));
   s->row_value = malloc(sizeof(double) * (total > 0 ? total : 1));
+  s->row_target = malloc(sizeof(int) * (total > 0 ? total : 1));
   s->row_min = malloc(sizeof(int) * (R + 1));
   s->row_max = malloc(sizeof(int) * (R + 1));
   s->row_group = malloc(sizeof(int) * (R + 1));
@@ -412,12 +414,15 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
   }
   int eliminated = 0;
   for (int r = 0; r < R; r++) {
-    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++) s->row_value[p] = A[s->row_entry[p]];
-    if (!s->kept[r]) { eliminated++; continue; }
     const int *ranks = s->group_rank + s->group_start[s->row_group[r]];
+    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++) {
+      s->row_value[p] = A[s->row_entry[p]];
+      s->row_target[p] = s->pos_var[ranks[s->row_slot[p]]];
+    }
+    if (!s->kept[r]) { eliminated++; continue; }
     s->D[s->pos_row[r]] += s->d[r];
     for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++)
-      add_entry(s, s->pos_row[r], s->pos_var[ranks[s->row_slot[p]]], s->row_value[p]);
+      add_entry(s, s->pos_row[r], s->row_target[p], s->row_value[p]);
   }
   /* the eliminated rows' a a' / |d|, summed per group (consecutive rows) in a dense block first */
   for (int r = 0; r < R;) {
@@ -456,11 +461,9 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
     RHS[s->row_of[s->slack_row[k]]] -= s->coupling[k] / s->sigma[k] * RHS[s->slack_index[k]];
   for (int a = 0; a < nx; a++) y[s->pos_var[a]] = RHS[s->order[a]];
   for (int r = 0; r < R; r++) {
-    const int *ranks = s->group_rank + s->group_start[s->row_group[r]];
     if (s->kept[r]) { y[s->pos_row[r]] = RHS[s->row_of[r]]; continue; }
     double br = RHS[s->row_of[r]] / s->d[r];
-    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++)
-      y[s->pos_var[ranks[s->row_slot[p]]]] -= s->row_value[p] * br;
+    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++) y[s->row_target[p]] -= s->row_value[p] * br;
   }
   for (int i = 0; i < s->m; i++) {
     const double *Li = s->env + s->env_start[i] - s->first[i];
@@ -474,11 +477,9 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
     for (int j = s->first[i]; j < i; j++) y[j] -= Li[j] * y[i];
   }
   for (int r = 0; r < R; r++) {
-    const int *ranks = s->group_rank + s->group_start[s->row_group[r]];
     if (s->kept[r]) { RHS[s->row_of[r]] = y[s->pos_row[r]]; continue; }
     double acc = RHS[s->row_of[r]];
-    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++)
-      acc -= s->row_value[p] * y[s->pos_var[ranks[s->row_slot[p]]]];
+    for (int p = s->row_start[r]; p < s->row_start[r + 1]; p++) acc -= s->row_value[p] * y[s->row_target[p]];
     RHS[s->row_of[r]] = acc / s->d[r];
   }
   for (int a = 0; a < nx; a++) RHS[s->order[a]] = y[s->pos_var[a]];

@@ -35,6 +35,7 @@ from exobalance.mina.chain import PlanarChain
 from exobalance.mina.workspace import ContactGeometry, ContactKinematics, heel_up_angle
 
 DIRECTIONS = {"forward": 1.0, "backward": -1.0}
+_COMPILED_POINT_FUNCTIONS: dict = {}  # see BSBProblem._compiled_point_functions
 
 
 @dataclass(frozen=True)
@@ -284,7 +285,16 @@ class BSBProblem:
         Jacobian of g in c and the upper triangle of the Hessian of lambda' g in c, so that the
         NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (measured: half the
         evaluation time of the products blockdiag(J_k) A and A' blockdiag(H_k) A). Common
-        subexpressions are eliminated first (a third fewer operations)."""
+        subexpressions are eliminated first (a third fewer operations). Kept per process: the
+        NLPs of one job (its meshes and starts) share them."""
+        key = (self.point.serialize(), self.contact.mode, self.control_index.shape[1], self.local_basis[0].size)
+        if key not in _COMPILED_POINT_FUNCTIONS:
+            _COMPILED_POINT_FUNCTIONS[key] = self._compile_point_functions()
+        *functions, self._point_jacobian_in_z, self._point_hessian_in_z = _COMPILED_POINT_FUNCTIONS[key]
+        return functions
+
+    def _compile_point_functions(self):
+        """(g, Jacobian, Hessian, the sparsity of g's Jacobian in z, of the Hessian in z)."""
         z, lam = ca.SX.sym("z", self.n_z), ca.SX.sym("lam", len(self.lbg_point))
         c = ca.SX.sym("c", self.control_index.shape[1])
         b = ca.SX.sym("b", self.local_basis[0].size)
@@ -297,10 +307,8 @@ class BSBProblem:
         functions = [ca.Function(f"{name}_g", [z], [ca.cse(g)]),
                      ca.Function(f"{name}_jac", [c, b], [ca.cse(ca.mtimes(jacobian(z_c), B))]),
                      ca.Function(f"{name}_hess", [c, b, lam], [ca.cse(ca.triu(ca.mtimes([B.T, hessian(z_c, lam), B])))])]
-        self._point_jacobian_in_z = jacobian.sparsity_out(0)
-        self._point_hessian_in_z = hessian.sparsity_out(0)
         compiled = codegen.compile_functions(functions, name)
-        return [compiled[f.name()] for f in functions]
+        return (*[compiled[f.name()] for f in functions], jacobian.sparsity_out(0), hessian.sparsity_out(0))
 
     def _structural_products(self):
         """The sparsity patterns (scipy CSC) of blockdiag(J_k) A and triu(A' blockdiag(H_k) A): the
