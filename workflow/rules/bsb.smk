@@ -26,12 +26,13 @@ REFINE_PARTS = range(config["bsb"]["refine"]["parts"])
 def single_contact_first(wildcards):
     """Job priority: single contact's sweeps and refinements (the finer converged mesh, the paper run's
     longest chain) start before double contact's, so that no long job is left to run alone at the end."""
-    return 1 if wildcards.mode == "single" else 0
+    return 1 if wildcards["mode"] == "single" else 0
 
 
 def row_ends_first(wildcards):
-    """Job priority of bsb_refine: above every other BSB job of its mode, as it goes along the row point
-    by point, on one core, and the tables wait for it."""
+    """Job priority of bsb_refine and bsb_convergence_point (its point's entry): above every
+    other BSB job of its mode, as they end their row's chain (bsb_refine goes along the row point by
+    point, on one core, and the tables wait for it), so that none is left to run alone at the end."""
     return single_contact_first(wildcards) + 2
 
 
@@ -219,6 +220,7 @@ rule bsb_convergence_point:
     params:
         code=code_hash("bsb_convergence_point"),
         setup=setup_params(config),
+    priority: lambda wildcards: row_ends_first(convergence_point(wildcards))
     log:
         "logs/bsb_convergence_point_{point}.log",
     benchmark:
