@@ -4,6 +4,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 CORES ?= 2
+# make bench's options, e.g. --reference-revision <commit> or --stride 4 (python -m exobalance.bsb.bench --help)
+BENCH_ARGS ?=
 
 .PHONY: setup run run-slurm smoke study test verify bench clean
 
@@ -41,7 +43,7 @@ verify: setup
 bench: setup
 	$(BIN)/snakemake --configfile config/config.yaml --cores $(CORES) results/workspace/MANIFEST.single.sha256 \
 		results/workspace/MANIFEST.double.sha256
-	$(BIN)/python -m exobalance.bsb.bench --config config/config.yaml
+	$(BIN)/python -m exobalance.bsb.bench --config config/config.yaml $(BENCH_ARGS)
 
 clean:
 	rm -rf results logs .snakemake

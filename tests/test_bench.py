@@ -1,6 +1,8 @@
 """The benchmark: its envelope comparison on hand-built rows, and the baseline
 resuming after a kill."""
 import copy
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -51,10 +53,23 @@ def test_a_difference_within_the_tolerance_is_smaller_but_not_beyond_it():
 def test_the_reference_run_is_the_method_with_mumps(monkeypatch):
     calls = []
     monkeypatch.setattr(bench, "method_run", lambda *args: calls.append(args) or {})
-    args = type("Args", (), {"config": "config/config.yaml", "stride": 2, "baseline_workers": 1})()
+    args = type("Args", (), {"config": "config/config.yaml", "stride": 2, "baseline_workers": 1,
+                             "reference_revision": None})()
     for name in ("method", "reference"):
         bench.run(name, {}, args, None, None)
-    assert [c[5:] for c in calls] == [("method", {}), ("reference", {"linear_solver": "mumps"})]
+    assert [c[5:] for c in calls] == [("method", {}), ("reference", {"linear_solver": "mumps"}, None)]
+
+
+def test_a_reference_revision_is_unpacked_with_its_own_pipeline(tmp_path):
+    """--reference-revision: the pipeline at that commit, unpacked once, runs the reference."""
+    root = Path(__file__).resolve().parents[1]
+    code = bench.revision_code(root, "HEAD", tmp_path)
+    assert (code / "Snakefile").is_file() and (code / "workflow/exobalance/bsb/bench.py").is_file()
+    assert (code / "config/config.yaml").read_text() == subprocess.run(
+        ["git", "-C", str(root), "show", "HEAD:config/config.yaml"], capture_output=True, text=True).stdout
+    assert bench.revision_code(root, "HEAD", tmp_path) == code  # kept, not unpacked again
+    with pytest.raises(SystemExit, match="not a commit"):
+        bench.revision_code(root, "no-such-revision", tmp_path)
 
 
 def test_balanced_ranges_span_the_balanced_points_of_each_row():

@@ -13,11 +13,14 @@ method:   the pipeline's own BSB stages (sweeps, refinement in parts, along the 
           convergence study left out), run by Snakemake on `--cores 2` in a folder of their
           own (results/bench/stride<K>/method_run/) from a copy of the workspace stage's
           results: the same jobs and the same scheduler as `make run`.
-reference: the same with bsb.linear_solver = mumps (results/bench/stride<K>/reference_run/).
+reference: the same with bsb.linear_solver = mumps (results/bench/stride<K>/reference_run/), by
+          this checkout's code or, with --reference-revision REV, by the pipeline at git revision
+          REV (its Snakefile, config, tables and package, unpacked into stride<K>/reference_code/):
+          the method as it was before a change, on the same machine as the method now.
 CPU seconds are those of the run's process and all its descendants (getrusage).
 Run after the workspace stage (it reads results/workspace/*_grid.parquet):
     python -m exobalance.bsb.bench [--config config/config.yaml] [--stride K] [--run method reference baseline]
-                               [--baseline-workers 2]
+                               [--baseline-workers 2] [--reference-revision REV]
 Each run's rows go to results/bench/stride<K>/<run>.parquet (wall time and config in the metadata);
 the baseline saves every point as it is solved (stride<K>/baseline_parts/), so a killed baseline
 run resumes where it stopped when started again with the same settings;
@@ -79,22 +82,27 @@ def cpu_seconds() -> float:
 
 
 def method_run(config_path: Path, stride: int, root: Path, out: Path, cores: int, name: str = "method",
-               bsb_overrides: dict | None = None) -> dict:
+               bsb_overrides: dict | None = None, code: Path | None = None) -> dict:
     """The pipeline's BSB stages on the grid (every stride-th point, `bsb.grid_stride`; and
     `bsb_overrides`), run by Snakemake in out/<name>_run from a copy of root's workspace results:
     the refined rows of both modes, the wall and CPU seconds of that Snakemake call (no NLP build
-    time apart: it is in the jobs)."""
+    time apart: it is in the jobs). code: the checkout whose Snakefile, config (config_path within
+    it) and package run it (default root)."""
+    code = (code or root).resolve()
     workdir = (out / f"{name}_run").resolve()
     shutil.rmtree(workdir, ignore_errors=True)
     (workdir / "results").mkdir(parents=True)
-    (workdir / "config").symlink_to(root / "config")
+    (workdir / "config").symlink_to(code / "config")
     shutil.copytree(root / "results" / "workspace", workdir / "results" / "workspace")
     override = workdir / "bench.yaml"
     override.write_text(yaml.safe_dump({"bsb": {"grid_stride": stride, **(bsb_overrides or {})}}))
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(code / "workflow"),
+                                                                             os.environ.get("PYTHONPATH")]))}
+
     def snakemake(*args):  # targets first: --configfile takes every name after it
-        subprocess.run([str(Path(sys.executable).parent / "snakemake"), *args, "--snakefile", str(root / "Snakefile"),
+        subprocess.run([str(Path(sys.executable).parent / "snakemake"), *args, "--snakefile", str(code / "Snakefile"),
                         "--directory", str(workdir), "--cores", str(cores),
-                        "--configfile", str(config_path.resolve()), str(override)], check=True)
+                        "--configfile", str(code / config_path), str(override)], check=True, env=environment)
 
     snakemake(*[f"results/workspace/MANIFEST.{mode}.sha256" for mode in MODES], "--touch")  # the copy is up to date
     start, cpu = time.perf_counter(), cpu_seconds()
@@ -232,8 +240,32 @@ def save(rows: pd.DataFrame, path: Path, info: dict) -> None:
 def run(name: str, config: dict, args, root: Path, out: Path) -> dict:
     if name == "baseline":
         return baseline_run(config, args.stride, root, args.baseline_workers, out)
-    overrides = {"linear_solver": REFERENCE_SOLVER} if name == "reference" else {}
-    return method_run(Path(args.config), args.stride, root, out, RUNS[name], name, overrides)
+    if name == "method":
+        return method_run(Path(args.config), args.stride, root, out, RUNS[name], name, {})
+    code = revision_code(root, args.reference_revision, out) if args.reference_revision else None
+    result = method_run(Path(args.config), args.stride, root, out, RUNS[name], name,
+                        {"linear_solver": REFERENCE_SOLVER}, code)
+    if code is not None:  # the reference's own config, which compare_runs holds against the method's
+        result["config"] = yaml.safe_load((code / args.config).read_text())
+        result["revision"] = args.reference_revision
+    return result
+
+
+def revision_code(root: Path, revision: str, out: Path) -> Path:
+    """The pipeline at git revision `revision` of root's repository, unpacked (git archive) into
+    out/reference_code/<commit>: its Snakefile, config, tables and package."""
+    commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--verify", f"{revision}^{{commit}}"],
+                            capture_output=True, text=True)
+    if commit.returncode != 0:
+        raise SystemExit(f"--reference-revision {revision}: not a commit of {root}'s git repository")
+    target = out / "reference_code" / commit.stdout.strip()
+    if not (target / "Snakefile").is_file():
+        shutil.rmtree(target, ignore_errors=True)
+        target.mkdir(parents=True)
+        archive = subprocess.run(["git", "-C", str(root), "archive", "--format=tar", commit.stdout.strip()],
+                                 capture_output=True, check=True)
+        subprocess.run(["tar", "-x", "-C", str(target)], input=archive.stdout, check=True)
+    return target.resolve()
 
 
 def compare_runs(out: Path) -> None:
@@ -271,6 +303,8 @@ def main(argv=None):
     parser.add_argument("--stride", type=int, default=1, help="every K-th grid point only (a quicker look)")
     parser.add_argument("--run", nargs="+", choices=RUNS, default=list(RUNS), help="which runs (default all)")
     parser.add_argument("--out", default="results/bench", help="folder for the rows (stride<K>/<run>.parquet)")
+    parser.add_argument("--reference-revision", default=None,
+                        help="run the reference by the pipeline at this git revision (default: this checkout)")
     parser.add_argument("--baseline-workers", type=int, default=RUNS["baseline"],
                         help="processes for the baseline's four (mode, direction) tasks; its wall time stays "
                              "one process's (build plus the points' seconds), this only gets it sooner")
@@ -284,7 +318,8 @@ def main(argv=None):
         print(report(name, result), flush=True)
         save(result["rows"], out / f"{name}.parquet", {"run": name, "stride": args.stride, "wall_s": result["wall_s"],
                                                       "cpu_s": result["cpu_s"], "build_s": result["build_s"],
-                                                      "config": config})
+                                                      "config": result.get("config", config),
+                                                      "revision": result.get("revision")})
         if name == "baseline":  # complete: a new baseline run starts afresh
             shutil.rmtree(out / "baseline_parts", ignore_errors=True)
     compare_runs(out)
