@@ -234,7 +234,7 @@ class BSBProblem:
         objective, g_boundary = self.boundary(x, p)
         point = self.point
         if assembly == "compiled":
-            point, jacobian, hessian = self._compiled_point_functions()
+            point, jacobian, hessian, jacobian_in_z, hessian_in_z = self._compiled_point_functions()
         nlp = ca.Function("nlp", [x, p], [objective, ca.vertcat(g_boundary, ca.vec(point.map(n_points)(Z)))],
                           ["x", "p"], ["f", "g"])
         if assembly != "compiled":
@@ -242,7 +242,7 @@ class BSBProblem:
         n_b = g_boundary.shape[0]
         controls = ca.reshape(x[self.control_index.ravel().tolist()], self.control_index.shape[1], n_points)
         basis = ca.DM(self.local_basis.reshape(n_points, -1).T)
-        jacobian_pattern, hessian_pattern = self._structural_products()
+        jacobian_pattern, hessian_pattern = self._structural_products(jacobian_in_z, hessian_in_z)
         jac_g = ca.Function("jac_g", [x, p], [nlp(x, p)[1], self._gathered_jacobian(
             ca.jacobian(g_boundary, x), jacobian.map(n_points)(controls, basis), jacobian.sparsity_out(0),
             jacobian_pattern)], ["x", "p"], ["g", "jac_g_x"])
@@ -286,12 +286,12 @@ class BSBProblem:
         NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (measured: half the
         evaluation time of the products blockdiag(J_k) A and A' blockdiag(H_k) A). Common
         subexpressions are eliminated first (a third fewer operations). Kept per process: the
-        NLPs of one job (its meshes and starts) share them."""
+        NLPs of one job (its meshes and starts) share them. Also the sparsity of g's Jacobian and
+        of the Hessian in z (for `_structural_products`)."""
         key = (self.point.serialize(), self.contact.mode, self.control_index.shape[1], self.local_basis[0].size)
         if key not in _COMPILED_POINT_FUNCTIONS:
             _COMPILED_POINT_FUNCTIONS[key] = self._compile_point_functions()
-        *functions, self._point_jacobian_in_z, self._point_hessian_in_z = _COMPILED_POINT_FUNCTIONS[key]
-        return functions
+        return _COMPILED_POINT_FUNCTIONS[key]
 
     def _compile_point_functions(self):
         """(g, Jacobian, Hessian, the sparsity of g's Jacobian in z, of the Hessian in z)."""
@@ -310,14 +310,14 @@ class BSBProblem:
         compiled = codegen.compile_functions(functions, name)
         return (*[compiled[f.name()] for f in functions], jacobian.sparsity_out(0), hessian.sparsity_out(0))
 
-    def _structural_products(self):
+    def _structural_products(self, jacobian_in_z: ca.Sparsity, hessian_in_z: ca.Sparsity):
         """The sparsity patterns (scipy CSC) of blockdiag(J_k) A and triu(A' blockdiag(H_k) A): the
         NLP's derivatives keep exactly these nonzeros (those of a basis value that is zero at a
         point, at the knots, are zero and left out)."""
         n_points = self.collocation.shape[0] // self.n_z
         A = _pattern(self.collocation.sparsity())
-        jacobian = (sp.block_diag([_pattern(self._point_jacobian_in_z)] * n_points, format="csc") @ A).tocsc()
-        hessian = sp.triu(A.T @ sp.block_diag([_pattern(self._point_hessian_in_z)] * n_points) @ A).tocsc()
+        jacobian = (sp.block_diag([_pattern(jacobian_in_z)] * n_points, format="csc") @ A).tocsc()
+        hessian = sp.triu(A.T @ sp.block_diag([_pattern(hessian_in_z)] * n_points) @ A).tocsc()
         for m in (jacobian, hessian):
             m.sort_indices()
         return jacobian, hessian
