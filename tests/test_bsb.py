@@ -61,7 +61,6 @@ def test_mesh_basis_is_a_partition_of_unity_with_consistent_derivatives():
     assert len(times) == 4 * 3 + 1 and times[0] == 0 and times[-1] == SMALL.horizon
 
 
-
 def test_local_basis_holds_every_nonzero_basis_value_at_its_knot_interval():
     """mesh.local_basis (the compiled point derivatives' basis values) against the full basis: at
     the collocation times, the knots included, and between them."""
@@ -73,6 +72,7 @@ def test_local_basis_holds_every_nonzero_basis_value_at_its_knot_interval():
             rebuilt[k, j:j + SMALL.degree + 1] = values[k, d]
         np.testing.assert_array_equal(rebuilt, SMALL.basis(times, d))
     assert first[0] == 0 and first[-1] == SMALL.intervals - 1
+
 
 def _upright_near(planar_chain, contact, point):
     reach = ws.COMReach(planar_chain, contact)
@@ -109,7 +109,6 @@ def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
 
 
-
 def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
     """A trajectory that cannot be evaluated (here a NaN control point of the stance knee) fails
     the check instead of being skipped where its values are NaN."""
@@ -119,6 +118,7 @@ def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
     x[problem.mesh.n_control + 2] = np.nan
     result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
     assert result["max_violation"] == np.inf
+
 
 def test_a_swing_toe_below_the_ground_is_rejected(parts, planar_chain, params):
     """Standing still in the toe-off pose (trailing metatarsal point on the ground, heel up 0.9 rad):

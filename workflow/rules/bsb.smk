@@ -195,20 +195,18 @@ def convergence_point(wildcards):
     return config["bsb"]["convergence"]["points"][int(wildcards.point)]
 
 
-def convergence_row(kind):
-    """The input of bsb_convergence_point: the trajectories of its point's own row and direction
-    (`kind`: the sweep's or the refined), so that it starts as soon as that row is refined."""
-    suffix = {"sweep": "", "refined": "_refined"}[kind]
-    return lambda wc: "results/bsb/{mode}_{direction}{suffix}_trajectories.parquet".format(
-        suffix=suffix, **convergence_point(wc))
+def convergence_row(pattern):
+    """An input of bsb_convergence_point: `pattern` (an output of bsb or bsb_refine) for its point's
+    own row and direction, so that it starts as soon as that row is refined."""
+    return lambda wc: pattern.format(**convergence_point(wc))
 
 
 rule bsb_convergence_point:
     input:
         **bsb_tables(config),
         grid=lambda wc: f"results/workspace/{convergence_point(wc)['mode']}_grid.parquet",
-        sweep=convergence_row("sweep"),
-        refined=convergence_row("refined"),
+        sweep=convergence_row(rules.bsb.output.trajectories),
+        refined=convergence_row(rules.bsb_refine.output.trajectories),
     output:
         table=report("results/bsb/convergence_{point}.parquet", caption="../report/bsb_convergence.rst",
                      category="BSB"),

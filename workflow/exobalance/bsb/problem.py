@@ -353,7 +353,7 @@ class BSBProblem:
         where[rows, cols] = np.arange(target.nnz)
         r, c = _triplets(_pattern(boundary.sparsity()))
         destination = [where[r, c]]
-        r, c = (np.asarray(v) for v in point_sparsity.get_triplet())
+        r, c = _triplets(_pattern(point_sparsity))
         destination.append(where[self.control_index[:, r], self.control_index[:, c]].ravel())
         destination = np.concatenate(destination)
         kept = np.flatnonzero(destination >= 0)
