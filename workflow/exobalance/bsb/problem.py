@@ -119,8 +119,11 @@ class BSBProblem:
     A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers."""
 
     ASSEMBLIES = ("compiled", "expanded", "plain")
+    # the adaptive barrier from a primal-dual start too: measured on the single contact backward
+    # sweep, 2.7x fewer iterations for the neighbour starts than the monotone one (the same or larger
+    # values), and 4-8x fewer for retries from an optimum
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
-            "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "monotone"}
+            "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "adaptive"}
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], actuator, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
