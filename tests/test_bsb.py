@@ -223,6 +223,32 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, p
     assert -result["v_extreme_mps"] <= -plain["check"]["v_check_mps"] + 1e-6
 
 
+def test_a_retry_that_fails_the_check_is_solved_again_with_the_monotone_barrier(parts, planar_chain, monkeypatch):
+    """The retry's primal-dual solve uses the adaptive barrier; where its solution fails the check
+    as well (here: made to return the rejected optimum itself), the retry is solved once more with
+    the monotone barrier (start 'retry_monotone'), whose solution passes; every start is recorded."""
+    geometry, problem, pin_model, contact = parts
+    point = np.array([0.0, 0.98])
+    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+                              retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
+    solve, calls = retrying.solve, []
+
+    def adaptive_retry_fails(point, direction, x0, multipliers=None, retry=False, monotone=False):
+        calls.append((retry, monotone))
+        result = solve(point, direction, x0, multipliers, retry, monotone)
+        return {**result, "x": x0} if retry and not monotone else result  # the rejected optimum again
+
+    monkeypatch.setattr(retrying, "solve", adaptive_retry_fails)
+    result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
+    assert calls == [(False, False), (True, False), (True, True)]
+    first, retry, monotone = result["attempts"]
+    assert first["start"] == "static" and not first["passed"]
+    assert retry["start"] == "retry" and retry["max_violation"] == pytest.approx(first["max_violation"], rel=1e-12)
+    assert monotone["start"] == "retry_monotone" and monotone["passed"]
+    assert result["status"] == "balanced" and result["best_start"] == "retry_monotone" and result["starts"] == 3
+
+
 def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_foot(parts, planar_chain, params):
     """The double contact NLP's configuration map against workspace.close_double_loop (numpy) and
     Pinocchio's frame placement of the trailing metatarsal point."""

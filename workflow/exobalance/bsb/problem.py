@@ -121,9 +121,11 @@ class BSBProblem:
     ASSEMBLIES = ("compiled", "expanded", "plain")
     # the adaptive barrier from a primal-dual start too: measured on the single contact backward
     # sweep, 2.7x fewer iterations for the neighbour starts than the monotone one (the same or larger
-    # values), and 4-8x fewer for retries from an optimum
+    # values), and 4-8x fewer for retries from an optimum; the monotone one stays for a retry
+    # whose adaptive solve fails the check (it ends further inside the margins)
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "adaptive"}
+    MONOTONE = {"ipopt.mu_strategy": "monotone"}
 
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], actuator, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
@@ -173,6 +175,8 @@ class BSBProblem:
         self.solver = ca.nlpsol(f"bsb_{contact.mode}", "ipopt", nlp, {**options, **derivatives})
         self.warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm", "ipopt", nlp,
                                      {**options, **self.WARM, **derivatives})
+        self.monotone_warm_solver = ca.nlpsol(f"bsb_{contact.mode}_warm_monotone", "ipopt", nlp,
+                                              {**options, **self.WARM, **self.MONOTONE, **derivatives})
         lower, upper = chain.params.lower, chain.params.upper
         if self.double:  # the convex hull keeps u within its bounds between the points too
             lower, upper = np.r_[lower[:3], 0.0], np.r_[upper[:3], geometry.max_heel_up]
@@ -479,15 +483,15 @@ class BSBProblem:
         return x
 
     def solve(self, point, direction: float, x0: np.ndarray, multipliers: tuple | None = None,
-              retry: bool = False) -> dict:
+              retry: bool = False, monotone: bool = False) -> dict:
         """One IPOPT solve from x0 (and the multipliers (lam_x, lam_g) of a neighbour's solution);
-        retry: with the retry margins' bounds."""
+        retry: with the retry margins' bounds; monotone: a primal-dual start with the monotone barrier."""
         start = time.perf_counter()
         lbg, ubg = self.retry_bounds if retry else (self.lbg, self.ubg)
         args = {"x0": x0, "p": np.r_[point, direction], "lbx": self.lbx, "ubx": self.ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if multipliers is not None:
-            solver = self.warm_solver
+            solver = self.monotone_warm_solver if monotone else self.warm_solver
             args.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
         self.linear_solver.before_solve(self.variable_order)
         sol = solver(**args)

@@ -77,7 +77,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (kind, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
-    points), it is solved once more from itself with the retry margins (Start.RETRY). If no
+    points), it is solved once more from itself with the retry margins (Start.RETRY; if that solution
+    fails the check too, once more with the monotone barrier, Start.RETRY_MONOTONE). If no
     solution passes and a start broke down in the condensed KKT solver (BREAKDOWNS), that start is
     solved once more by the same NLP with MUMPS (Start.MUMPS), so that no point is lost to the
     faster solver. `attempts`: every start's record (starts.record), in order.
@@ -87,10 +88,10 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     restoration failure, a solution that fails the check)."""
     attempts = []
 
-    def attempt(name, x0, multipliers, retry=False, nlp=problem):
+    def attempt(name, x0, multipliers, retry=False, nlp=problem, monotone=False):
         start = time.perf_counter()
         try:
-            result = guarded_solve(nlp, point, direction, x0, multipliers, retry)
+            result = guarded_solve(nlp, point, direction, x0, multipliers, retry, monotone)
         except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
             attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0,
                              "solve_s": time.perf_counter() - start, "v": np.nan})
@@ -105,6 +106,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
     if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
         attempt(Start.RETRY, optimum["x"], optimum["multipliers"], retry=True)
+        if attempts[-1].get("check", {"max_violation": np.inf})["max_violation"] > 1.0:
+            attempt(Start.RETRY_MONOTONE, optimum["x"], optimum["multipliers"], retry=True, monotone=True)
     passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
     broken = [x0 for (_, x0, _), a in zip(starts, attempts) if a["return_status"] in BREAKDOWNS]
     if not passed and broken and problem.linear_solver.name == "condensed":

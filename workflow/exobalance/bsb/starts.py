@@ -13,6 +13,7 @@ class Start(enum.StrEnum):
     STATIC = "static"  # the trajectory that stays at a configuration reaching the point
     NEIGHBOUR = "neighbour"  # a neighbouring grid point's solution (in the sweep with its multipliers)
     RETRY = "retry"  # the point's best optimum again, inside the retry margins (it failed the check)
+    RETRY_MONOTONE = "retry_monotone"  # the retry again with the monotone barrier (its solution failed the check too)
     MUMPS = "mumps"  # a start whose condensed KKT solve broke down, again with MUMPS (nothing passed the check)
     SWEEP = "sweep"  # the sweep's solution at the point, projected on the converged mesh
     REST = "rest"  # the trajectory that stays where the sweep's solution comes to rest
