@@ -101,18 +101,21 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
         if result["success"]:
             result["check"] = check(nlp, pin_model, result["x"], point, check_points_per_interval, tolerances)
 
+    def passes(a) -> bool:  # a solution whose largest check violation is within its tolerance
+        return "check" in a and a["check"]["max_violation"] <= 1.0
+
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    if problem.retry_bounds is not None and optimum is not None and optimum["check"]["max_violation"] > 1.0:
+    if problem.retry_bounds is not None and optimum is not None and not passes(optimum):
         attempt(Start.RETRY, optimum["x"], optimum["multipliers"], retry=True)
-        if attempts[-1].get("check", {"max_violation": np.inf})["max_violation"] > 1.0:
+        if not passes(attempts[-1]):
             attempt(Start.RETRY_MONOTONE, optimum["x"], optimum["multipliers"], retry=True, monotone=True)
-    passed = [a for a in attempts if "check" in a and a["check"]["max_violation"] <= 1.0]
+    passed = [a for a in attempts if passes(a)]
     broken = [x0 for (_, x0, _), a in zip(starts, attempts) if a["return_status"] in BREAKDOWNS]
     if not passed and broken and problem.linear_solver.name == "condensed":
         attempt(Start.MUMPS, broken[0], None, nlp=problem.with_mumps())
-        passed = [a for a in attempts[-1:] if "check" in a and a["check"]["max_violation"] <= 1.0]
+        passed = [a for a in attempts[-1:] if passes(a)]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     work = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
