@@ -665,7 +665,8 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
     2 parts or one point per part, each part's first_step_table through a Parquet file; stage bsb_refine: first_step_results, then
     continue_row) against refine_row in one process, on a stubbed solver: every point the sweep balanced
     is in exactly one part, the same solves are made, the solutions come back bit for bit and the
-    refined tables are equal. X = 0.06 m, not balanced by the sweep, is first solved from a neighbour;
+    refined tables are equal. X = 0.06 m, not balanced by the sweep, is first solved from a neighbour
+    (its solution and multipliers, read back from the parts' tables);
     the static start fails without a checked optimum at X = 0.04 m (no x, no check)."""
     n = 6
     sweep_status = ["balanced"] * 3 + ["solver_failure"] + ["balanced"] * 2
@@ -673,9 +674,9 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
     calls = []
 
     def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
-        (name, x0, _), = starts
+        (name, x0, multipliers), = starts
         i = int(round(point[0] / 0.02))
-        calls.append((name, i, tuple(x0)))
+        calls.append((name, i, tuple(x0), None if multipliers is None else tuple(np.concatenate(multipliers))))
         v = {"sweep": [1.0, 0.5, 0.9, np.nan, 0.7, 0.6][i], "static": 0.55 if i != 2 else np.nan}.get(name, 0.8)
         if np.isnan(v):
             return {"status": "solver_failure", "v_extreme_mps": np.nan, "x": None, "check": None, "best_start": "",
@@ -683,7 +684,8 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
                     "attempts": [_attempt(name, "Maximum_Iterations_Exceeded", 300)]}
         check = {"violations": {"joint_limit": 1e-4}, "max_violation": 0.1 * i, "worst_category": "joint_limit",
                  "final_vertical_reaction_N": 1124.9, "v_check_mps": v + 1e-6}
-        return {"status": "balanced", "v_extreme_mps": v, "x": solutions[i] * (2.0 if name == "static" else 1.0),
+        x = solutions[i] * (2.0 if name == "static" else 1.0)
+        return {"status": "balanced", "v_extreme_mps": v, "x": x, "multipliers": (x[:2] + 1.0, x[2:] - 1.0),
                 "check": check, "best_start": name, "starts": 1, "iterations": 10 + i, "solve_s": 0.25,
                 "attempts": [_attempt(name, "Solve_Succeeded", 10 + i, v)], "limit_sensitivity": {"friction": 0.01 * i}}
 
@@ -711,11 +713,13 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
                                            for part in range(n_parts)], ignore_index=True) for kind in ("", "_starts"))
     in_parts = bsb.continue_row(setup, nlps, points, "forward", bsb.first_step_results(first_step, first_starts, points))
 
-    assert sorted(calls) == sorted(one_process_calls) and ("neighbour", 3, tuple(solutions[2])) in calls
+    neighbour_start = ("neighbour", 3, tuple(solutions[2]), tuple(np.r_[solutions[2][:2] + 1.0, solutions[2][2:] - 1.0]))
+    assert sorted(calls, key=str) == sorted(one_process_calls, key=str) and neighbour_start in calls  # with its multipliers
     for a, b in zip(one_process, in_parts):
         assert a["status"] == b["status"] and (a["x"] is None) == (b["x"] is None)
         if a["x"] is not None:
             assert a["x"].tobytes() == b["x"].tobytes()
+            assert all(m.tobytes() == n.tobytes() for m, n in zip(a["multipliers"], b["multipliers"]))
     assert [a["start"] for a in in_parts[2]["attempts"]] == ["sweep", "static"]
     pd.testing.assert_frame_equal(pd.DataFrame(in_parts[2]["attempts"]).astype({"start": str}),  # read back from
                                   pd.DataFrame(one_process[2]["attempts"]).astype({"start": str}))  # the parts' starts

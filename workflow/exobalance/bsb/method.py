@@ -135,8 +135,8 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
         for previous, i in zip(sweep[:-1], sweep[1:]):
             balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
             if balanced[0] and not balanced[1]:
-                _solve(setup, nlps.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"], None),
-                       results, log)
+                _solve(setup, nlps.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"],
+                                                                      results[previous].get("multipliers")), results, log)
     tried = {}  # (point, neighbour): the neighbour's d * v when its solution was last tried there
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
@@ -147,7 +147,8 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
             return results
         for i, j in starts:
             tried[i, j] = speed[j]
-            _solve(setup, nlps.near, points, i, direction_name, (Start.CHORD, results[j]["x"], None), results, log)
+            _solve(setup, nlps.near, points, i, direction_name, (Start.CHORD, results[j]["x"], results[j].get("multipliers")),
+                   results, log)
 
 
 def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,

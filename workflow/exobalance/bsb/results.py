@@ -111,18 +111,20 @@ CHECK_FIELDS = ["max_violation", "worst_category", "final_vertical_reaction_N", 
 
 def first_step_table(points: np.ndarray, results: list[dict | None]) -> pd.DataFrame:
     """The refine_points results (None: not refined, left out) as a table for first_step_results:
-    what continue_row and refined_rows use, the solution x as a list column (float64: read back
-    exactly) and the independent check's figures as check_<field> (the multipliers are not kept:
-    the refinement's later starts do not use them). The starts are in the stage's starts table."""
+    what continue_row and refined_rows use, the solution x and its multipliers (lam_x, lam_g: the
+    warm starts of the refinement's later steps) as list columns (float64: read back exactly) and
+    the independent check's figures as check_<field>. The starts are in the stage's starts table."""
     rows = []
     for point, r in zip(points, results):
         if r is not None:
             check = r["check"] or {}
+            lam_x, lam_g = r.get("multipliers") or (None, None)
             rows.append({"com_x_m": point[0], "com_y_m": point[1], **{k: r[k] for k in FIRST_STEP_FIELDS},
-                         "x": None if r["x"] is None else np.asarray(r["x"], float).tolist(),
+                         **{k: None if v is None else np.asarray(v, float).ravel().tolist()
+                            for k, v in (("x", r["x"]), ("lam_x", lam_x), ("lam_g", lam_g))},
                          "limit_sensitivity": json.dumps(r.get("limit_sensitivity") or {}),
                          "checked": bool(check), **{f"check_{k}": check.get(k) for k in CHECK_FIELDS}})
-    columns = ["com_x_m", "com_y_m", *FIRST_STEP_FIELDS, "x", "limit_sensitivity", "checked",
+    columns = ["com_x_m", "com_y_m", *FIRST_STEP_FIELDS, "x", "lam_x", "lam_g", "limit_sensitivity", "checked",
                *(f"check_{k}" for k in CHECK_FIELDS)]
     return pd.DataFrame(rows, columns=columns)
 
@@ -140,8 +142,10 @@ def first_step_results(table: pd.DataFrame, start_table: pd.DataFrame, points: n
     for row in at.to_dict("records"):
         check = {k: row[f"check_{k}"] for k in CHECK_FIELDS} if row["checked"] else None
         x = None if row["x"] is None else np.asarray(row["x"], float)
+        multipliers = None if row["lam_g"] is None else (np.asarray(row["lam_x"], float), np.asarray(row["lam_g"], float))
         at_point = np.isclose(start_table["com_x_m"], row["com_x_m"]) & np.isclose(start_table["com_y_m"], row["com_y_m"])
-        results[row["index"]] = {**{k: row[k] for k in FIRST_STEP_FIELDS}, "x": x, "check": check,
+        results[row["index"]] = {**{k: row[k] for k in FIRST_STEP_FIELDS}, "x": x, "multipliers": multipliers,
+                                 "check": check,
                                  "limit_sensitivity": json.loads(row["limit_sensitivity"]),
                                  "attempts": starts.attempts(start_table[at_point])}
     return results
