@@ -109,6 +109,28 @@ def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
 
 
+@pytest.mark.parametrize("mode", ["single", "double"])
+def test_the_checks_body_point_heights_are_pinocchios_frame_placements(parts, mode):
+    """The check's heights (each joint placement applied to its points for all times at once)
+    against Pinocchio's own frame placements (framesForwardKinematics) and the links' centres of
+    mass placed by each joint (SE3.act), at random configurations."""
+    import pinocchio as pin
+    pin_model = parts[2]
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(-1.0, 1.0, size=(7, 6))
+    problem = _Stub(contact=_Stub(mode=mode), double=mode == "double")
+    *_, heights, metatarsal = bsb_check._pinocchio_along(problem, pin_model, Q, np.zeros_like(Q), np.zeros_like(Q),
+                                                        np.ones((len(Q), 3)))
+    names = [f"link{k}_end" for k in range(1, 8)] + list(ws.CLEARANCE_FOOT_POINTS[mode])
+    data = pin_model.createData()
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(pin_model, data, pm.full_configuration(q))
+        expected = [data.oMf[pin_model.getFrameId(name)].translation[1] for name in names]
+        expected += [data.oMi[j].act(pin_model.inertias[j].lever)[1] for j in range(1, pin_model.njoints)]
+        np.testing.assert_allclose(heights[k], expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(metatarsal[k], data.oMf[pin_model.getFrameId("left_metatarsal")].translation[:2])
+
+
 def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
     """A trajectory that cannot be evaluated (here a NaN control point of the stance knee) fails
     the check instead of being skipped where its values are NaN."""

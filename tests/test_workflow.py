@@ -146,8 +146,10 @@ def test_paper_comparison(smoke_run):
 
 def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smoke_run):
     """On the sweep mesh and on the reported mesh the study's value is at least the one the pipeline
-    reports there (the pipeline's solution is one of the study's candidates, checked again)."""
+    reports there (the pipeline's solution is one of the study's candidates, checked again, and not
+    a start: solving from it would be the pipeline's solve again)."""
     study = pd.read_parquet(smoke_run / "results/bsb/convergence.parquet")
+    study_starts = pd.read_parquet(smoke_run / "results/bsb/convergence_starts.parquet")
     for point in SMOKE["bsb"]["convergence"]["points"]:
         pipeline = pd.read_parquet(smoke_run / f"results/bsb/{point['mode']}.parquet")
         row = pipeline[np.isclose(pipeline["com_x_m"], point["com_x_m"]) & (pipeline["direction"] == point["direction"])]
@@ -155,10 +157,14 @@ def test_the_convergence_study_keeps_the_pipelines_values_on_its_own_meshes(smok
         at = study[(study["mode"] == point["mode"]) & np.isclose(study["com_x_m"], point["com_x_m"])
                    & (study["direction"] == point["direction"])]
         sweep_mesh = (at["intervals"] == SMOKE["bsb"]["sweep_mesh"]["intervals"]) & (at["points_per_interval"] == SMOKE["bsb"]["sweep_mesh"]["points_per_interval"])
-        for level, mesh_rows in (("sweep_", at[sweep_mesh]),
-                                 ("", at[at["reported_mesh"]])):
+        for level, name, mesh_rows in (("sweep_", "sweep", at[sweep_mesh]), ("", "refined", at[at["reported_mesh"]])):
             assert row[f"{level}status"].item() == "balanced" and len(mesh_rows) == 1
             assert sign * mesh_rows["v_extreme_mps"].item() >= sign * row[f"{level}v_extreme_mps"].item() - 1e-9
+            on_mesh = study_starts[(study_starts["mode"] == point["mode"]) & np.isclose(study_starts["com_x_m"], point["com_x_m"])
+                                   & (study_starts["direction"] == point["direction"])
+                                   & (study_starts["intervals"] == mesh_rows["intervals"].item())
+                                   & (study_starts["points_per_interval"] == mesh_rows["points_per_interval"].item())]
+            assert f"{name}_as_stored" in set(on_mesh["start"]) and name not in set(on_mesh["start"])
 
 
 def test_every_balanced_single_contact_solution_keeps_the_swing_foot_above_the_ground(smoke_run, pin_model):

@@ -651,7 +651,7 @@ properties:
             - {horizon_s: 2.0, intervals: 28, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 40, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 56, points_per_interval: 4, grading: 2.5}
-            - {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5, modes: [single]}
+            - {horizon_s: 2.0, intervals: 80, points_per_interval: 4, grading: 2.5}
             - {horizon_s: 2.0, intervals: 112, points_per_interval: 4, grading: 2.5, modes: [single]}
             - {horizon_s: 2.0, intervals: 28, points_per_interval: 8, grading: 2.5}
             - {horizon_s: 3.0, intervals: 28, points_per_interval: 4, grading: 2.5}

@@ -93,25 +93,36 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
 def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
     """Pinocchio at each time: the leading foot's ground wrench (fx, fy, mz: the planar root's
     RNEA torque), the joint torques, the heights of the body frames, the links' centres of mass
-    and the clearance points (one row per time), and the trailing metatarsal point's position."""
+    and the clearance points (one row per time), and the trailing metatarsal point's position.
+    The heights come from each time's joint placements (Pinocchio's forward kinematics), applied to
+    the points' fixed positions in their joints' frames for all times at once: reading every
+    frame's placement one by one from Python cost most of the check's time."""
     data = pin_model.createData()
     clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
     metatarsal = pin_model.getFrameId("left_metatarsal")
-    frames = [pin_model.getFrameId(f"link{k}_end") for k in range(1, 8)] + clearance
-    levers = [(j, pin_model.inertias[j].lever) for j in range(1, pin_model.njoints)]
+    frames = [pin_model.frames[pin_model.getFrameId(f"link{k}_end")] for k in range(1, 8)]
+    frames += [pin_model.frames[f] for f in clearance]
+    # every body point as (its joint, its position in that joint's frame)
+    points = [(frame.parentJoint, frame.placement.translation) for frame in frames]
+    points += [(j, pin_model.inertias[j].lever) for j in range(1, pin_model.njoints)]
+    joint_of, local = np.array([j for j, _ in points]), np.array([p for _, p in points])
     wrench, tau = np.empty((len(Q), 3)), np.empty((len(Q), Q.shape[1]))
-    heights, at_metatarsal = np.empty((len(Q), len(frames) + len(levers))), np.empty((len(Q), 2))
+    placements, at_metatarsal = np.empty((len(Q), pin_model.njoints, 4, 4)), np.empty((len(Q), 2))
     for k in range(len(Q)):
         qf = pm.full_configuration(Q[k])
         pin.framesForwardKinematics(pin_model, data, qf)
-        fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
+        placements[k] = [M.homogeneous for M in data.oMi]
         at_metatarsal[k] = data.oMf[metatarsal].translation[:2]
+        fext = None
         if problem.double:
+            fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
             f_world = pin.SE3(np.eye(3), data.oMf[metatarsal].translation).act(
                 pin.Force(np.r_[W[k, :2], 0.0], np.array([0.0, 0.0, W[k, 2]])))
             fext[7] = data.oMi[7].actInv(f_world)
-        tau_full = pin.rnea(pin_model, data, qf, pm.full_velocity(Qd[k]), pm.full_velocity(Qdd[k]), fext)
+        velocity, acceleration = pm.full_velocity(Qd[k]), pm.full_velocity(Qdd[k])
+        tau_full = (pin.rnea(pin_model, data, qf, velocity, acceleration, fext) if fext is not None
+                    else pin.rnea(pin_model, data, qf, velocity, acceleration))
         wrench[k], tau[k] = tau_full[:3], tau_full[3:]
-        heights[k, :len(frames)] = [data.oMf[f].translation[1] for f in frames]
-        heights[k, len(frames):] = [data.oMi[j].act(lever)[1] for j, lever in levers]
+    rows = placements[:, joint_of, 1, :]  # the world-height row of each point's joint placement
+    heights = np.einsum("tpj,pj->tp", rows[..., :3], local) + rows[..., 3]
     return wrench, tau, heights, at_metatarsal
