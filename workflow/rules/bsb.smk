@@ -24,16 +24,30 @@ REFINE_PARTS = range(config["bsb"]["refine"]["parts"])
 
 
 def single_contact_first(wildcards):
-    """Job priority: single contact's sweeps and refinements (the finer converged mesh, the paper run's
-    longest chain) start before double contact's, so that no long job is left to run alone at the end."""
+    """Tie-break of the job priorities below: single contact's jobs (the finer converged mesh, the
+    longer jobs) before double contact's."""
     return 1 if wildcards["mode"] == "single" else 0
+
+
+SWEEP_PRIORITY = 5
+"""bsb: the sweeps before every refinement part: each is short and opens its row's chain."""
+
+
+def refine_part_priority(wildcards):
+    """bsb_refine_points: the parts of a mode and direction that holds a study point
+    (bsb.convergence.points) first, as their chain goes on through bsb_refine to the study point's
+    job, the longest tails; a chain left to the end runs on one core alone (measured: the double
+    contact study point, 105 s, after everything else)."""
+    holds = any(p["mode"] == wildcards["mode"] and p["direction"] == wildcards["direction"]
+                for p in config["bsb"]["convergence"]["points"])
+    return 2 * holds + single_contact_first(wildcards)
 
 
 def row_ends_first(wildcards):
     """Job priority of bsb_refine and bsb_convergence_point (its point's entry): above every
-    other BSB job of its mode, as they end their row's chain (bsb_refine goes along the row point by
-    point, on one core, and the tables wait for it), so that none is left to run alone at the end."""
-    return single_contact_first(wildcards) + 2
+    other BSB job, as they end their row's chain (bsb_refine goes along the row point by point, on
+    one core, and the tables wait for it), so that none is left to run alone at the end."""
+    return single_contact_first(wildcards) + SWEEP_PRIORITY + 1
 
 
 def setup_params(cfg, *without):
@@ -64,7 +78,7 @@ rule bsb:
     params:
         code=code_hash("bsb"),
         setup=setup_params(config, "refine", "convergence"),
-    priority: single_contact_first
+    priority: SWEEP_PRIORITY
     log:
         "logs/bsb_{mode}_{direction}.log",
     benchmark:
@@ -92,7 +106,7 @@ rule bsb_refine_points:
     params:
         code=code_hash("bsb_refine_points"),
         setup=setup_params(config, "convergence"),
-    priority: single_contact_first
+    priority: refine_part_priority
     log:
         "logs/bsb_refine_points_{mode}_{direction}_{part}.log",
     benchmark:
