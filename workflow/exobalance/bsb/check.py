@@ -99,7 +99,7 @@ def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
     frame's placement one by one from Python cost most of the check's time."""
     data = pin_model.createData()
     clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
-    metatarsal = pin_model.getFrameId("left_metatarsal")
+    metatarsal = pin_model.frames[pin_model.getFrameId("left_metatarsal")]
     frames = [pin_model.frames[pin_model.getFrameId(f"link{k}_end")] for k in range(1, 8)]
     frames += [pin_model.frames[f] for f in clearance]
     # every body point as (its joint, its position in that joint's frame)
@@ -107,22 +107,27 @@ def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
     points += [(j, pin_model.inertias[j].lever) for j in range(1, pin_model.njoints)]
     joint_of, local = np.array([j for j, _ in points]), np.array([p for _, p in points])
     wrench, tau = np.empty((len(Q), 3)), np.empty((len(Q), Q.shape[1]))
-    placements, at_metatarsal = np.empty((len(Q), pin_model.njoints, 4, 4)), np.empty((len(Q), 2))
+    placements = np.empty((len(Q), pin_model.njoints, 4, 4))
     for k in range(len(Q)):
         qf = pm.full_configuration(Q[k])
-        pin.framesForwardKinematics(pin_model, data, qf)
+        pin.forwardKinematics(pin_model, data, qf)
         placements[k] = [M.homogeneous for M in data.oMi]
-        at_metatarsal[k] = data.oMf[metatarsal].translation[:2]
-        fext = None
-        if problem.double:
-            fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
-            f_world = pin.SE3(np.eye(3), data.oMf[metatarsal].translation).act(
-                pin.Force(np.r_[W[k, :2], 0.0], np.array([0.0, 0.0, W[k, 2]])))
-            fext[7] = data.oMi[7].actInv(f_world)
         velocity, acceleration = pm.full_velocity(Qd[k]), pm.full_velocity(Qdd[k])
-        tau_full = (pin.rnea(pin_model, data, qf, velocity, acceleration, fext) if fext is not None
-                    else pin.rnea(pin_model, data, qf, velocity, acceleration))
+        if problem.double:  # the trailing wrench W acts at the metatarsal point
+            at = _position(placements[k, metatarsal.parentJoint], metatarsal.placement.translation)
+            fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
+            f_world = pin.SE3(np.eye(3), at).act(pin.Force(np.r_[W[k, :2], 0.0], np.array([0.0, 0.0, W[k, 2]])))
+            fext[7] = data.oMi[7].actInv(f_world)
+            tau_full = pin.rnea(pin_model, data, qf, velocity, acceleration, fext)
+        else:
+            tau_full = pin.rnea(pin_model, data, qf, velocity, acceleration)
         wrench[k], tau[k] = tau_full[:3], tau_full[3:]
-    rows = placements[:, joint_of, 1, :]  # the world-height row of each point's joint placement
-    heights = np.einsum("tpj,pj->tp", rows[..., :3], local) + rows[..., 3]
+    heights = _position(placements[:, joint_of], local)[..., 1]
+    at_metatarsal = _position(placements[:, metatarsal.parentJoint], metatarsal.placement.translation)[:, :2]
     return wrench, tau, heights, at_metatarsal
+
+
+def _position(placement: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World positions of points at `local` in their joints' frames, from the joints' homogeneous
+    placements (..., 4, 4); local (..., 3) broadcast against them."""
+    return np.einsum("...ij,...j->...i", placement[..., :3, :3], local) + placement[..., :3, 3]
