@@ -605,8 +605,9 @@ def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
 def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(monkeypatch, gain):
     """refine_row's last pass on a stubbed solver (start name, the point a start's solution belongs
     to): X = 0.02 m (0.5 m/s) lies below the chord of its neighbours (1.0, 0.9), so it is solved from
-    both; from X = 0 it reaches 0.97 m/s (above the chord: the pass ends) or, without a gain, the
-    pass ends after the two starts (each neighbour solution is tried once)."""
+    both; from X = 0 it reaches 0.97 m/s (above the chord) or, without a gain, stays. X = 0.06 m
+    (0.8 m/s) is above no chord but has a better neighbour (0.9 m/s), and so has X = 0.04 m once
+    X = 0.02 m reached 0.97 m/s: each is solved from that neighbour (no gain), and the pass ends."""
     v_sweep = [1.0, 0.5, 0.9, 0.8]
     calls = []
 
@@ -614,16 +615,31 @@ def test_a_point_below_its_neighbours_chord_is_solved_again_from_each_neighbour(
         (name, x0, _), = starts
         i = int(round(point[0] / 0.02))
         calls.append((name, i, int(x0[0])))
-        v = {"sweep": v_sweep[i], "chord": 0.97 if gain and int(x0[0]) == 0 else 0.5}.get(name, np.nan)
+        v = {"sweep": v_sweep[i], "chord": 0.97 if gain and int(x0[0]) == 0 else 0.5,
+             "better_neighbour": v_sweep[i]}.get(name, np.nan)
         status = "solver_failure" if np.isnan(v) else "balanced"
         return {"status": status, "v_extreme_mps": v, "x": np.array([i]), "best_start": name, "starts": 1,
                 "iterations": 1, "solve_s": 0.0, "attempts": [_attempt(name, "x")]}
 
     results = _refine_stubbed_row(monkeypatch, solve_point, 4)
     assert calls[:8] == [(name, i, i if name == "sweep" else -1) for i in range(4) for name in ("sweep", "static")]
-    assert sorted(calls[8:]) == [("chord", 1, 0), ("chord", 1, 2)]
+    assert sorted(calls[8:11]) == [("better_neighbour", 3, 2), ("chord", 1, 0), ("chord", 1, 2)]
+    assert calls[11:] == ([("better_neighbour", 2, 1)] if gain else [])
     assert results[1]["v_extreme_mps"] == (0.97 if gain else 0.5)
     assert results[1]["best_start"] == ("chord" if gain else "sweep") and results[1]["starts"] == 4
+    assert [r["v_extreme_mps"] for r in results[2:]] == v_sweep[2:]
+
+
+def test_row_starts_are_chord_starts_below_the_chord_and_better_neighbour_starts_elsewhere():
+    """row_starts on a row given in descending x (its indices are the row's): X = 0.02 m lies below
+    the chord of (0, 1.0) and (0.04, 0.9), so it is started from both neighbours; X = 0.06 m
+    (0.8 m/s) from its better neighbour X = 0.04 m only; X = 0.08 m, not balanced, is neither
+    started (the outward pass does that) nor a start for X = 0.06 m; X = 0 and 0.04 m have no
+    better neighbour."""
+    x = np.array([0.08, 0.06, 0.04, 0.02, 0.0])
+    speed = np.array([np.nan, 0.8, 0.9, 0.5, 1.0])
+    assert sorted(bsb.row_starts(x, speed)) == [(1, 2, "better_neighbour"), (3, 2, "chord"), (3, 4, "chord")]
+    assert bsb.row_starts(x, np.full(5, np.nan)) == [] and bsb.row_starts(x[:1], speed[1:2]) == []
 
 
 def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_counts_if_better(monkeypatch):
@@ -659,8 +675,9 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
 def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_threshold(monkeypatch, step, retries):
     """X = 0.02 and 0.04 m (0.5, 0.45 m/s) both lie below their neighbours' chord; each one's start
     from the other raises it by `step` (from the outer neighbours: no gain). A 5e-5 m/s change is
-    below CHORD_RETRY_MIN_GAIN_MPS (1e-4): the pass ends after the four first starts; after a 5e-4
-    change each is tried once more from the other, which then gives nothing new."""
+    below NEIGHBOUR_RETRY_MIN_GAIN_MPS (1e-4): the pass ends after the four first starts; after a 5e-4
+    change each is tried once more from the other, which then gives nothing new. X = 0.08 m is
+    started once from its better neighbour X = 0.06 m, which does not change."""
     v_sweep = [1.0, 0.5, 0.45, 0.9, 0.8]
     calls = []
 
@@ -674,7 +691,8 @@ def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_thre
                 "attempts": [_attempt(name, "x")]}
 
     results = _refine_stubbed_row(monkeypatch, solve_point, 5)
-    chord = calls[10:]
+    chord = [call for call in calls[10:] if call[0] == "chord"]
+    assert [call for call in calls[10:] if call[0] != "chord"] == [("better_neighbour", 4, 3)]  # no gain
     assert sorted(chord[:4]) == [("chord", 1, 0), ("chord", 1, 2), ("chord", 2, 1), ("chord", 2, 3)]
     assert sorted(chord[4:]) == [("chord", 1, 2), ("chord", 2, 1)][:retries]
     assert [r["v_extreme_mps"] for r in results[1:3]] == pytest.approx([0.5 + step, 0.45 + step])

@@ -6,7 +6,7 @@ Modules, in the order of the method:
   check     the independent check of a solution (Pinocchio, on a finer time grid)
   solve     one grid point from several starts, each in a guarded process, the best checked optimum kept
   method    the algorithm: continuation sweeps, refinement on the converged mesh, outward
-            continuation, the chord pass
+            continuation, the pass along the row
   results   the stages' tables, and stored solutions read back as starts
   setup     what the NLPs of one run share, from the tables and the config
   summary, convergence, bench: the tables and figures, the discretization study, the benchmark
@@ -15,7 +15,7 @@ The names the stage scripts use are importable from here.
 """
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.method import (below_chord, continue_row, from_tighter, part_indices, refine_points, refine_row,
-                                   sweep, sweep_row)
+                                   row_starts, sweep, sweep_row)
 from exobalance.bsb.problem import DIRECTIONS, BSBProblem, ContactLimits, Margins, closed_chain
 from exobalance.bsb.results import (RESULT_COLUMNS, SWEEP_COLUMNS, first_step_results, first_step_table, project,
                                     refined_rows, refined_trajectories, result_rows, stored_final_configuration,
@@ -26,7 +26,7 @@ from exobalance.bsb.starts import Start
 from exobalance.bsb.starts import table as start_table
 
 __all__ = ["Mesh", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points", "refine_row",
-           "sweep", "sweep_row",
+           "row_starts", "sweep", "sweep_row",
            "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "RESULT_COLUMNS", "SWEEP_COLUMNS",
            "first_step_results", "first_step_table", "project", "refined_rows", "refined_trajectories",
            "result_rows", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",

@@ -22,10 +22,10 @@ balanced: the converged mesh may balance points the coarse one could not. The po
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
 the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
 Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
-each neighbour's refined solution, until no such start is left: a boundary varies smoothly with x,
-and such a dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s
-from X = -0.28 m's solution; starting every point from both neighbours instead, measured on 126
-of those some 160 solves, took 1,772 s and gained more than 1e-4 m/s only at points below the chord).
+each neighbour's refined solution, and any other point from each neighbour whose d * v_extreme is
+larger, until no such start is left (`row_starts`): a boundary varies smoothly with x, and such a
+dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from
+X = -0.28 m's solution). Each start carries the neighbour's multipliers, so it costs a warm solve.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
 bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
 """
@@ -78,8 +78,8 @@ def sweep(setup: Setup, problem: BSBProblem, points, reach, direction_name: str,
     return results, result_rows(problem, points, direction_name, results, setup.check_points_per_interval)
 
 
-CHORD_RETRY_MIN_GAIN_MPS = 1e-4
-"""A neighbour's solution is tried again at a point below the chord only once its d * v has grown by
+NEIGHBOUR_RETRY_MIN_GAIN_MPS = 1e-4
+"""A neighbour's solution is tried again at a point (row_starts) only once its d * v has grown by
 more than this since the last try: smaller changes give the same start in effect (measured: single
 X = -0.12 and -0.10 m backward re-solved on 1e-5 m/s changes of each other, 88 s, no gain)."""
 
@@ -127,8 +127,9 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     """The refinement's steps along the row after refine_points (`results`, updated in place and
     returned): outwards from the refined range's ends from the neighbour's refined solution
     ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
-    every point below its neighbours' chord (below_chord) from each neighbour's refined solution
-    ('chord'), until no new start is left (CHORD_RETRY_MIN_GAIN_MPS)."""
+    the pass along the row (row_starts: from the neighbours' refined solutions at every point below
+    its neighbours' chord or with a better neighbour), until no new start is left
+    (NEIGHBOUR_RETRY_MIN_GAIN_MPS)."""
     direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
@@ -141,14 +142,33 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
                           for r in results])
-        starts = [(order[k], j) for k in below_chord(points[order, 0], speed[order]) for j in order[[k - 1, k + 1]]
-                  if speed[j] > tried.get((order[k], j), -np.inf) + CHORD_RETRY_MIN_GAIN_MPS]
+        starts = [(i, j, kind) for i, j, kind in row_starts(points[:, 0], speed)
+                  if speed[j] > tried.get((i, j), -np.inf) + NEIGHBOUR_RETRY_MIN_GAIN_MPS]
         if not starts:
             return results
-        for i, j in starts:
+        for i, j, kind in starts:
             tried[i, j] = speed[j]
-            _solve(setup, nlps.near, points, i, direction_name, (Start.CHORD, results[j]["x"], results[j].get("multipliers")),
+            _solve(setup, nlps.near, points, i, direction_name, (kind, results[j]["x"], results[j].get("multipliers")),
                    results, log)
+
+
+def row_starts(x: np.ndarray, speed: np.ndarray) -> list[tuple[int, int, Start]]:
+    """The starts of the pass along a row, (point i, neighbour j, kind), indices into x (any order;
+    speed: d * v_extreme, NaN where not balanced): at a point below its neighbours' chord from each
+    neighbour ('chord'), elsewhere from each balanced neighbour with the larger speed
+    ('better_neighbour'). Below the chord or not, a neighbour that balances faster shows that the
+    point's optimum may be a worse local one (measured: single contact X = -0.24 m backward, on
+    the concave end of its row, -0.0308 to -0.0434 m/s from X = -0.22 m's solution)."""
+    order = np.argsort(x)
+    chord = set(order[below_chord(x[order], speed[order])])
+    starts = []
+    for k, i in enumerate(order):
+        for j in order[[m for m in (k - 1, k + 1) if 0 <= m < len(order)]]:
+            if i in chord:
+                starts.append((int(i), int(j), Start.CHORD))
+            elif speed[j] > speed[i]:  # False wherever a NaN is involved
+                starts.append((int(i), int(j), Start.BETTER_NEIGHBOUR))
+    return starts
 
 
 def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
