@@ -2,7 +2,7 @@
 # direction solves that row by continuation sweeps on the coarse sweep mesh (rule bsb); the points it
 # balanced are re-solved on the mode's converged mesh in bsb.refine.parts independent jobs
 # (bsb_refine_points: the sweep's and the static start), and one job per mode and direction continues
-# from them along the row (bsb_refine: outwards and the chord pass); bsb_table joins both directions'
+# from them along the row (bsb_refine: outwards, then from the neighbours); bsb_table joins both directions'
 # refined results per mode, bsb_summary compares and draws; bsb_convergence_point solves the
 # discretization study behind the converged meshes at one of its points, bsb_convergence joins them.
 

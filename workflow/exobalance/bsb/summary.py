@@ -173,7 +173,7 @@ def start_summary(starts: pd.DataFrame, gain_mps: float = 1e-4) -> pd.DataFrame:
     """From the stages' starts tables (bsb.starts.COLUMNS), per level, mode, direction and start kind: solves, iterations, seconds, the points it gave the value
     at, and where its solves were worth more than gain_mps: the points whose value would be that
     much lower (or not balanced) with the other starts' solves alone, and the largest such loss.
-    A start's solves also feed later starts (the retry, the chord pass), so this is what its own
+    A start's solves also feed later starts (the retry, the pass along the row), so this is what its own
     solutions gave, not what leaving it out of a run would give."""
     rows = []
     for (level, mode, direction), group in starts.groupby(["level", "mode", "direction"], sort=False):
