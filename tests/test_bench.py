@@ -135,3 +135,15 @@ def test_runs_compare_across_configs_that_differ_only_in_the_methods_jobs_and_st
     assert all(s == bench._solved_with(CONFIG) for s in same)
     assert bench._solved_with(mesh) != bench._solved_with(CONFIG)
     assert bench._solved_with(limit) != bench._solved_with(CONFIG)
+
+
+def test_the_report_counts_a_point_the_method_did_not_refine_once():
+    """report on two method rows and a baseline row: a refined point has both levels' seconds and
+    iterations (2 + 1 s, 30 + 10), a point the refinement did not reach only its sweep's, which its
+    own columns repeat (4 s, 40); the baseline has one level."""
+    method = pd.DataFrame({"status": ["balanced", "no_balanced_state"], "solve_s": [2.0, 4.0], "iterations": [30, 40],
+                           "sweep_solve_s": [1.0, 4.0], "sweep_iterations": [10, 40], "refined": [True, False]})
+    line = bench.report("method", {"rows": method, "wall_s": 9.0, "cpu_s": 8.0, "build_s": np.nan})
+    assert "iterations 80 |" in line and "median   3.50 s, max    4.00 s" in line and "balanced 1" in line
+    baseline = pd.DataFrame({"status": ["balanced"], "solve_s": [5.0], "iterations": [7]})
+    assert "iterations 7 |" in bench.report("baseline", {"rows": baseline, "wall_s": 5.0, "cpu_s": 5.0, "build_s": 1.0})

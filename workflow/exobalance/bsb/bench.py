@@ -169,11 +169,12 @@ def baseline_run(config: dict, stride: int, root: Path, workers: int, out: Path)
 
 
 def report(name: str, result: dict) -> str:
-    """One line: wall time, build time, time and iterations per point (both levels' for the method)."""
+    """One line: wall time, build time, time and iterations per point (both levels' for the method;
+    a point it did not refine has only the sweep's, which its own columns repeat)."""
     rows = result["rows"]
-    sweep = [c for c in ("sweep_solve_s", "sweep_iterations") if c in rows]
-    per_point = rows["solve_s"] + (rows["sweep_solve_s"] if sweep else 0.0)
-    iterations = rows["iterations"].sum() + (rows["sweep_iterations"].sum() if sweep else 0)
+    refined = rows["refined"] if "refined" in rows else pd.Series(True, index=rows.index)
+    per_point = rows["solve_s"].where(refined, 0.0) + rows.get("sweep_solve_s", 0.0)
+    iterations = rows["iterations"].where(refined, 0).sum() + rows.get("sweep_iterations", pd.Series(0)).sum()
     build = "in the jobs" if np.isnan(result["build_s"]) else f"{result['build_s']:6.1f} s"
     return (f"{name:9s} wall {result['wall_s']:8.1f} s | CPU {result['cpu_s']:8.1f} s | NLP build {build} | "
             f"points {len(rows)} | "
