@@ -96,6 +96,7 @@ bsb:
     max_wall_time_s: 300
     parts: 4
     rest_start_modes: [single]
+    better_neighbour_modes: [single]
   convergence:
     points:
     - {mode: single, com_x_m: 0.14, direction: forward}

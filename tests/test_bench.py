@@ -121,13 +121,14 @@ def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afr
 
 def test_runs_compare_across_configs_that_differ_only_in_the_methods_jobs_and_starts():
     """bench._solved_with, which decides whether a stored baseline and a method run may be compared:
-    bsb.refine.parts (jobs, not results), the method's rest start modes (not used by the baseline;
-    also a config without the key, as before it existed) and the convergence study do not count,
-    a mesh or the iteration limit does."""
+    bsb.refine.parts (jobs, not results), the method's rest and better-neighbour start modes (not
+    used by the baseline; also a config without the keys, as before they existed) and the
+    convergence study do not count, a mesh or the iteration limit does."""
     parts, rest, no_rest_key, mesh, limit, study = (copy.deepcopy(CONFIG) for _ in range(6))
     parts["bsb"]["refine"]["parts"] = CONFIG["bsb"]["refine"]["parts"] + 3
     rest["bsb"]["refine"]["rest_start_modes"] = ["single", "double"]
-    del no_rest_key["bsb"]["refine"]["rest_start_modes"]
+    rest["bsb"]["refine"]["better_neighbour_modes"] = ["single", "double"]
+    del no_rest_key["bsb"]["refine"]["rest_start_modes"], no_rest_key["bsb"]["refine"]["better_neighbour_modes"]
     mesh["bsb"]["refine"]["single"]["intervals"] += 1
     limit["bsb"]["refine"]["max_iterations"] += 1
     study["bsb"]["convergence"]["relative_change"] *= 2

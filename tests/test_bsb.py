@@ -528,6 +528,7 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     results = bsb.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
     kinds = [a["start"] for a in results[0]["attempts"]]
     assert kinds[0] == "sweep" and {"static", "rest"} <= set(kinds)  # the paper config: single contact's rest start
+    assert nlps.better_neighbour  # and its better-neighbour starts
     assert results[0]["status"] == "balanced" and results[0]["check"]["max_violation"] <= 1.0
     static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.static_start(reach[0]), None)],
                              setup.tolerances, 20)
@@ -635,10 +636,12 @@ def test_row_starts_are_chord_starts_below_the_chord_and_better_neighbour_starts
     the chord of (0, 1.0) and (0.04, 0.9), so it is started from both neighbours; X = 0.06 m
     (0.8 m/s) from its better neighbour X = 0.04 m only; X = 0.08 m, not balanced, is neither
     started (the outward pass does that) nor a start for X = 0.06 m; X = 0 and 0.04 m have no
-    better neighbour."""
+    better neighbour. Without the better-neighbour starts (a mode not in
+    bsb.refine.better_neighbour_modes) the chord starts alone."""
     x = np.array([0.08, 0.06, 0.04, 0.02, 0.0])
     speed = np.array([np.nan, 0.8, 0.9, 0.5, 1.0])
     assert sorted(bsb.row_starts(x, speed)) == [(1, 2, "better_neighbour"), (3, 2, "chord"), (3, 4, "chord")]
+    assert sorted(bsb.row_starts(x, speed, better_neighbour=False)) == [(3, 2, "chord"), (3, 4, "chord")]
     assert bsb.row_starts(x, np.full(5, np.nan)) == [] and bsb.row_starts(x[:1], speed[1:2]) == []
 
 

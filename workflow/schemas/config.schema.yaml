@@ -597,6 +597,19 @@ properties:
             items:
               type: string
               enum: [single, double]
+          better_neighbour_modes:
+            type: array
+            description: 'Contact modes whose pass along the refined row also solves each point from each
+              neighbour that balances faster (start better_neighbour; the points below their neighbours''
+              chord are solved from both neighbours in every mode): measured on two paper runs, better
+              optima at 9 of 58 single contact starts by more than 1e-4 m/s (up to 0.0127 m/s), none in
+              double contact, where its 14 such starts cost 45 of the run''s 1,120 CPU s.'
+            unit: '-'
+            default: [single]
+            uniqueItems: true
+            items:
+              type: string
+              enum: [single, double]
       convergence:
         type: object
         description: The discretization study (stage bsb_convergence, results/bsb/convergence.parquet).

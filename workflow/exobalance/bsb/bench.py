@@ -218,9 +218,9 @@ def summary(comparison: pd.DataFrame, other_name: str = "baseline") -> str:
 
 
 # bsb.refine keys that are not part of the problem both runs solve: how many jobs the pipeline
-# splits the refinement into, and which modes the method adds its rest start in (the baseline has
-# one cold start whatever they say)
-METHOD_ONLY_REFINE_KEYS = ("parts", "rest_start_modes")
+# splits the refinement into, and which modes the method adds its rest and better-neighbour starts
+# in (the baseline has one cold start whatever they say)
+METHOD_ONLY_REFINE_KEYS = ("parts", "rest_start_modes", "better_neighbour_modes")
 
 
 def _solved_with(config: dict) -> dict:

@@ -22,8 +22,9 @@ balanced: the converged mesh may balance points the coarse one could not. The po
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
 the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
 Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
-each neighbour's refined solution, and any other point from each neighbour whose d * v_extreme is
-larger, until no such start is left (`row_starts`): a boundary varies smoothly with x, and such a
+each neighbour's refined solution, and (in the modes of bsb.refine.better_neighbour_modes) any
+other point from each neighbour whose d * v_extreme is larger, until no such start is left
+(`row_starts`): a boundary varies smoothly with x, and such a
 dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from
 X = -0.28 m's solution). Each start carries the neighbour's multipliers, so it costs a warm solve.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
@@ -128,8 +129,8 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     returned): outwards from the refined range's ends from the neighbour's refined solution
     ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
     the pass along the row (row_starts: from the neighbours' refined solutions at every point below
-    its neighbours' chord or with a better neighbour), until no new start is left
-    (NEIGHBOUR_RETRY_MIN_GAIN_MPS)."""
+    its neighbours' chord or, if nlps.better_neighbour, with a better neighbour), until no new start
+    is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS)."""
     direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
@@ -142,7 +143,7 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
                           for r in results])
-        starts = [(i, j, kind) for i, j, kind in row_starts(points[:, 0], speed)
+        starts = [(i, j, kind) for i, j, kind in row_starts(points[:, 0], speed, nlps.better_neighbour)
                   if speed[j] > tried.get((i, j), -np.inf) + NEIGHBOUR_RETRY_MIN_GAIN_MPS]
         if not starts:
             return results
@@ -152,13 +153,13 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
                    results, log)
 
 
-def row_starts(x: np.ndarray, speed: np.ndarray) -> list[tuple[int, int, Start]]:
+def row_starts(x: np.ndarray, speed: np.ndarray, better_neighbour: bool = True) -> list[tuple[int, int, Start]]:
     """The starts of the pass along a row, (point i, neighbour j, kind), indices into x (any order;
     speed: d * v_extreme, NaN where not balanced): at a point below its neighbours' chord from each
-    neighbour ('chord'), elsewhere from each balanced neighbour with the larger speed
-    ('better_neighbour'). Below the chord or not, a neighbour that balances faster shows that the
-    point's optimum may be a worse local one (measured: single contact X = -0.24 m backward, on
-    the concave end of its row, -0.0308 to -0.0434 m/s from X = -0.22 m's solution)."""
+    neighbour ('chord'), elsewhere, if better_neighbour, from each balanced neighbour with the
+    larger speed ('better_neighbour'). Below the chord or not, a neighbour that balances faster
+    shows that the point's optimum may be a worse local one (measured: single contact X = -0.24 m
+    backward, on the concave end of its row, -0.0308 to -0.0434 m/s from X = -0.22 m's solution)."""
     order = np.argsort(x)
     chord = set(order[below_chord(x[order], speed[order])])
     starts = []
@@ -166,7 +167,7 @@ def row_starts(x: np.ndarray, speed: np.ndarray) -> list[tuple[int, int, Start]]
         for j in order[[m for m in (k - 1, k + 1) if 0 <= m < len(order)]]:
             if i in chord:
                 starts.append((int(i), int(j), Start.CHORD))
-            elif speed[j] > speed[i]:  # False wherever a NaN is involved
+            elif better_neighbour and speed[j] > speed[i]:  # False wherever a NaN is involved
                 starts.append((int(i), int(j), Start.BETTER_NEIGHBOUR))
     return starts
 

@@ -92,6 +92,7 @@ class RefineNLPs:
     near: BSBProblem  # for starts near an optimum (near_start_options)
     cold: BSBProblem  # for the static starts: the sweep's adaptive barrier
     rest_start: bool = False  # also the static start at the sweep optimum's final configuration
+    better_neighbour: bool = True  # the pass along the row also starts from each better neighbour
 
 
 def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
@@ -99,4 +100,4 @@ def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
     mesh, limits = Mesh.from_config(bsb["refine"][mode]), bsb["refine"]
     cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
     return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold),
-                      mode in limits["rest_start_modes"])
+                      mode in limits["rest_start_modes"], mode in limits["better_neighbour_modes"])
