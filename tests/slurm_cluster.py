@@ -108,8 +108,9 @@ class Cluster:
         return done.stdout.strip()
 
     def jobs(self) -> list[tuple[str, str, str]]:
-        """(job id, name, state) of every job squeue shows."""
-        done = subprocess.run([_binary("squeue"), "-h", "-a", "-t", "all", "-o", "%i|%j|%T"], capture_output=True,
+        """(job id, comment, state) of every job squeue shows; the executor plugin's comment names the
+        job's rule (rule_<name>, then its wildcards)."""
+        done = subprocess.run([_binary("squeue"), "-h", "-a", "-t", "all", "-o", "%i|%k|%T"], capture_output=True,
                               text=True, env=self.env)
         return [tuple(line.split("|")) for line in done.stdout.splitlines() if line.strip()]
 

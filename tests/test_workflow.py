@@ -502,43 +502,37 @@ def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> sub
 
 
 def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
-    """snakemake --profile profiles/slurm on a real (one-node) cluster: every job is a SLURM job
-    (its job id in its log), the results equal the local smoke run's (every table but its wall
-    times, every figure byte for byte), verify passes; then a job cancelled with scancel while it
-    runs is reported as failed, and the rerun completes with nothing lost."""
+    """snakemake --profile profiles/slurm on a real (one-node) cluster: a job cancelled with scancel
+    while it runs (shaping_gaits, tens of seconds) is reported as failed and the other jobs go on
+    (the profile's keep-going); the rerun completes with nothing lost: every job is a SLURM job (its
+    job id in its log), the results equal the local smoke run's (every table but its wall times,
+    every figure byte for byte), verify passes."""
     workdir = copy_repo(tmp_path / "repo")
-    done = slurm_snakemake(cluster, workdir)
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    logs = workdir / ".snakemake" / "slurm_logs"
-    for rule in STAGE_OUTPUTS:
-        job_logs = list((logs / f"rule_{rule}").rglob("*.log"))
-        assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
-    differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
-    assert differences == []
-    assert "0 problem(s)" in snakemake(workdir, "verify").stderr
-
-    # cancel a running job: shaping_gaits (tens of seconds), made to run again
-    run = subprocess.Popen(slurm_command("--forcerun", "shaping_gaits", "--keep-going", "--retries", "0"), cwd=workdir,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=cluster.env,
-                           start_new_session=True)
+    run = subprocess.Popen(slurm_command("--retries", "0"), cwd=workdir, stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, env=cluster.env, start_new_session=True)
     try:
-        deadline, cancelled = time.time() + 600, None
-        before = {job for job, _, _ in cluster.jobs()}
-        while time.time() < deadline and cancelled is None:
+        deadline, cancelled = time.time() + 900, None
+        while time.time() < deadline and cancelled is None and run.poll() is None:
             time.sleep(1)
-            running = [job for job, _, state in cluster.jobs() if state == "RUNNING" and job not in before]
+            running = [job for job, comment, state in cluster.jobs()
+                       if state == "RUNNING" and comment.startswith("rule_shaping_gaits")]
             if running:
                 cancelled = running[0]
                 subprocess.run(["scancel", cancelled], check=True, env=cluster.env)
-        assert cancelled is not None, "no job started"
-        output, _ = run.communicate(timeout=900)
+        assert cancelled is not None, "shaping_gaits did not start"
+        output, _ = run.communicate(timeout=1200)
     finally:
         if run.poll() is None:
             os.killpg(run.pid, signal.SIGINT)
             run.wait(timeout=60)
     assert run.returncode != 0 and "Error in rule shaping_gaits" in output, output[-3000:]
+    assert (workdir / STAGE_OUTPUTS["bsb_summary"][0]).is_file()  # a job that does not need it went on
     again = slurm_snakemake(cluster, workdir)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    logs = workdir / ".snakemake" / "slurm_logs"
+    for rule in STAGE_OUTPUTS:
+        job_logs = list((logs / f"rule_{rule}").rglob("*.log"))
+        assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
     differences, _ = same_results.compare(smoke_run / "results", workdir / "results")
     assert differences == []
