@@ -24,9 +24,9 @@ the coarse mesh found nothing to refine, and a cold start on the converged mesh 
 Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
 each neighbour's refined solution, and (in the modes of bsb.refine.better_neighbour_modes) any
 other point from each neighbour whose d * v_extreme is larger, until no such start is left
-(`row_starts`): a boundary varies smoothly with x, and such a
-dip is a worse local optimum (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from
-X = -0.28 m's solution). Each start carries the neighbour's multipliers, so it costs a warm solve.
+(`row_starts`): a boundary varies smoothly with x, and such a dip is a worse local optimum
+(measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from X = -0.28 m's solution). Each
+start carries the neighbour's multipliers, so it costs a warm solve.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
 bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
 """
