@@ -12,6 +12,7 @@ from conftest import CONFIG, toe_off_pose
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import method as bsb_method
+from exobalance.bsb import solve as bsb_solve
 from exobalance.bsb.results import sensitivity_columns
 from exobalance.bsb.solve import stored_candidate
 from exobalance.mina import actuator
@@ -213,42 +214,116 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
         assert np.isnan(result["v_extreme_mps"])
 
 
-def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins(parts, planar_chain):
-    """The coarse mesh's optimum at X = 0.00 m backward fails the check between the points (113 times
-    the tolerance); with retry margins (here 15 tolerances: the coarse mesh needs large ones) the same
-    NLP is solved once more from it inside tighter bounds, recorded as start 'retry', and that
-    solution passes the check."""
+def test_local_retry_bounds_are_tighter_only_in_the_intervals_that_failed(parts, planar_chain):
+    """A local retry's bounds (problem.local_retry_bounds): at the collocation points of each knot
+    interval with an extra margin (both its ends), every inequality is imposed that many tolerances
+    more inside its limit, as an NLP built with those margins states it; elsewhere the nominal
+    bounds; a two-sided row by at most a quarter of its range."""
+    geometry, problem, _, contact = parts
+    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+                              margins=bsb.Margins.of(TOLERANCES, 1.0))
+    lower, upper = retrying.local_retry_bounds(np.array([0.0, 2.5, 0.0, 0.5]), TOLERANCES)
+    n_rows, n = len(retrying.lbg_point), SMALL.points_per_interval
+    n_boundary = len(retrying.lbg) - len(SMALL.collocation_times()) * n_rows
+    np.testing.assert_array_equal(lower[:n_boundary], retrying.lbg[:n_boundary])
+    at = lambda bounds: bounds[n_boundary:].reshape(-1, n_rows)  # one row per collocation point
+    expected = {k: 1.0 + 2.5 for k in range(n, 2 * n + 1)} | {k: 1.0 + 0.5 for k in range(3 * n, 4 * n + 1)}
+    for k in range(len(SMALL.collocation_times())):
+        if k in expected:
+            built = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits,
+                                   SMALL, margins=bsb.Margins.of(TOLERANCES, expected[k]))
+            np.testing.assert_allclose(at(lower)[k], built.lbg_point, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(at(upper)[k], built.ubg_point, rtol=1e-12, atol=1e-15)
+        else:
+            np.testing.assert_array_equal(at(lower)[k], retrying.lbg_point)
+            np.testing.assert_array_equal(at(upper)[k], retrying.ubg_point)
+    n_act = 6 * 3  # the usage rows, in [-1, 1]
+    np.testing.assert_allclose(at(upper)[n][:n_act], 1.0 - 3.5 * TOLERANCES.actuator_fraction)
+    capped = retrying.local_retry_bounds(np.full(SMALL.intervals, 1e3), TOLERANCES)[1]
+    np.testing.assert_allclose(at(capped)[0][:n_act], 0.99 - 1.98 / 4)  # a quarter of [-0.99, 0.99] from the top
+
+
+def test_the_check_finds_the_knot_intervals_where_a_trajectory_violates(parts, planar_chain):
+    """check's interval_violation: a control point of one joint moved beyond its upper limit, from
+    the static trajectory (which violates nothing), violates the joint limit, and the motion the
+    actuators then, only where its basis function is nonzero (its degree + 1 knot intervals);
+    their largest is max_violation."""
+    geometry, problem, pin_model, contact = parts
+    point = np.array([0.0, 0.98])
+    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    assert bsb_check.check(problem, pin_model, x, point, 20, TOLERANCES)["max_violation"] <= 1.0
+    n, j, joint = SMALL.n_control, 2, 3
+    x[joint * n + j] = planar_chain.params.upper[joint] + 3.0  # the curve reaches a part of it
+    result = bsb_check.check(problem, pin_model, x, point, 20, TOLERANCES)
+    support = set(range(j - SMALL.degree, j + 1)) & set(range(SMALL.intervals))
+    violating = set(np.flatnonzero(result["interval_violation"] > 1.0))
+    assert violating and violating <= support
+    assert result["interval_violation"].max() == pytest.approx(result["max_violation"], rel=1e-12)
+    assert result["violations"]["joint_limit"] > 0.01
+    assert len(result["interval_violation"]) == SMALL.intervals
+
+
+def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it_failed(parts, planar_chain):
+    """The optimum at X = 0.04 m forward on a 6 x 4 mesh fails the check between the points (3.2
+    tolerances); it is solved again from itself (start 'retry') with the constraints of the knot
+    intervals where it failed imposed as many tolerances more inside their limits as its violation
+    there (local_retry_bounds of the check's interval_violation: tighter in some intervals only),
+    and that solution passes the check, above the retry inside the retry margins everywhere."""
+    geometry, problem, pin_model, contact = parts
+    mesh, point = bsb.Mesh(1.5, 6, 4, 1.5), np.array([0.04, 0.98])
+    nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, mesh,
+                         margins=bsb.Margins.of(TOLERANCES, 1.0), retry_margins=bsb.Margins.of(TOLERANCES, 3.0))
+    start = [("static", nlp.static_start(_upright_near(planar_chain, contact, point)), None)]
+    first_solve = nlp.solve(point, 1.0, start[0][1])
+    first_check = bsb_check.check(nlp, pin_model, first_solve["x"], point, 10, TOLERANCES)
+    assert first_check["max_violation"] > 2.0
+    result = bsb.solve_point(nlp, pin_model, point, 1.0, start, TOLERANCES, 10)
+    first, retry = result["attempts"]
+    assert first["start"] == "static" and first["max_violation"] == pytest.approx(first_check["max_violation"])
+    assert (retry["start"], retry["return_status"], retry["passed"]) == ("retry", "Solve_Succeeded", True)
+    assert result["status"] == "balanced" and result["best_start"] == "retry"
+    violation = first_check["interval_violation"]
+    local = nlp.local_retry_bounds(np.where(violation > 1.0, violation, 0.0), TOLERANCES)
+    for bounds, expected in zip(result["bounds"], local):
+        np.testing.assert_array_equal(bounds, expected)
+    tighter = result["bounds"][1] < nlp.ubg
+    assert tighter.any() and not tighter.all()
+    everywhere = nlp.solve(point, 1.0, first_solve["x"], first_solve["multipliers"], nlp.retry_bounds)
+    assert everywhere["success"] and result["v_extreme_mps"] > everywhere["v"] > 0
+    assert result["v_extreme_mps"] <= first["v_mps"]  # tighter bounds, a smaller boundary
+
+
+def test_a_gross_violation_is_retried_inside_the_retry_margins_everywhere(parts, planar_chain):
+    """The coarse mesh's optimum at X = 0.00 m backward fails the check by 113 tolerances: margins
+    that large in the intervals where it failed leave no feasible trajectory (IPOPT reports that,
+    with either barrier), so it is retried last inside the retry margins everywhere (here 15
+    tolerances), whose solution passes; every start is recorded, the first solve as without retry."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
     start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
     retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
-    lower, upper = retrying.retry_bounds
-    n_boundary = len(retrying.lbg) - len(SMALL.collocation_times()) * len(retrying.lbg_point)
-    finite = np.isfinite(upper[n_boundary:])
-    assert np.all(upper[n_boundary:][finite] < retrying.ubg[n_boundary:][finite])  # tighter everywhere
-    assert np.all(lower[n_boundary:] >= retrying.lbg[n_boundary:])
     plain = bsb.solve_point(problem, pin_model, point, -1.0, start, TOLERANCES, 10)
-    assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 10
+    assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 100
     assert "retry" not in _statuses(plain)
     result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
-    # each start's record (the same first solve)
-    first, retry = result["attempts"]
+    first, local, local_monotone, everywhere = result["attempts"]
     same = ["start", "return_status", "iterations", "v_mps", "max_violation", "passed"]
     assert [first[k] for k in same] == [plain["attempts"][0][k] for k in same] and first["start"] == "static"
-    assert first["max_violation"] == pytest.approx(plain["check"]["max_violation"], rel=1e-12)
-    assert (retry["start"], retry["return_status"]) == ("retry", "Solve_Succeeded") and retry["passed"]
-    assert retry["v_mps"] == pytest.approx(result["v_extreme_mps"], abs=1e-12) and retry["solve_s"] > 0
-    assert result["starts"] == 2 and result["status"] == "balanced" and result["best_start"] == "retry"
-    assert result["check"]["max_violation"] <= 1.0
-    # a balanced retry is a smaller boundary than the rejected optimum (tighter bounds)
+    assert [(a["start"], a["return_status"]) for a in (local, local_monotone)] == [
+        ("retry", "Infeasible_Problem_Detected"), ("retry_monotone", "Infeasible_Problem_Detected")]
+    assert everywhere["start"] == "retry" and everywhere["passed"] and everywhere["solve_s"] > 0
+    assert result["status"] == "balanced" and result["best_start"] == "retry"
+    assert result["v_extreme_mps"] == pytest.approx(everywhere["v_mps"], abs=1e-12)
+    assert all(np.array_equal(a, b) for a, b in zip(result["bounds"], retrying.retry_bounds))
     assert -result["v_extreme_mps"] <= -plain["check"]["v_check_mps"] + 1e-6
 
 
-def test_a_retry_that_fails_the_check_is_solved_again_with_the_monotone_barrier(parts, planar_chain, monkeypatch):
-    """The retry's primal-dual solve uses the adaptive barrier; where its solution fails the check
-    as well (here: made to return the rejected optimum itself), the retry is solved once more with
-    the monotone barrier (start 'retry_monotone'), whose solution passes; every start is recorded."""
+def test_a_retry_that_returns_no_solution_is_solved_again_with_the_monotone_barrier(parts, planar_chain,
+                                                                                     monkeypatch):
+    """A retry's primal-dual solve uses the adaptive barrier; where it returns no solution (here:
+    made to fail), the same round is solved once more with the monotone barrier (start
+    'retry_monotone') inside the same bounds, whose solution passes; every start is recorded."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
     start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
@@ -256,19 +331,23 @@ def test_a_retry_that_fails_the_check_is_solved_again_with_the_monotone_barrier(
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     solve, calls = retrying.solve, []
 
-    def adaptive_retry_fails(point, direction, x0, multipliers=None, retry=False, monotone=False):
-        calls.append((retry, monotone))
-        result = solve(point, direction, x0, multipliers, retry, monotone)
-        return {**result, "x": x0} if retry and not monotone else result  # the rejected optimum again
+    def adaptive_retry_fails(point, direction, x0, multipliers=None, bounds=None, monotone=False):
+        calls.append((bounds, monotone))
+        result = solve(point, direction, x0, multipliers, bounds, monotone)
+        if bounds is not None and not monotone:
+            return {**result, "success": False, "return_status": "Maximum_Iterations_Exceeded"}
+        return result
 
     monkeypatch.setattr(retrying, "solve", adaptive_retry_fails)
     result = bsb.solve_point(retrying, pin_model, point, -1.0, start, TOLERANCES, 10)
-    assert calls == [(False, False), (True, False), (True, True)]
-    first, retry, monotone = result["attempts"]
+    assert [(bounds is None, monotone) for bounds, monotone in calls[:3]] == [(True, False), (False, False),
+                                                                              (False, True)]
+    assert calls[1][0] is calls[2][0]  # the same bounds
+    first, retry, monotone, *_ = result["attempts"]
     assert first["start"] == "static" and not first["passed"]
-    assert retry["start"] == "retry" and retry["max_violation"] == pytest.approx(first["max_violation"], rel=1e-12)
-    assert monotone["start"] == "retry_monotone" and monotone["passed"]
-    assert result["status"] == "balanced" and result["best_start"] == "retry_monotone" and result["starts"] == 3
+    assert retry["start"] == "retry" and retry["return_status"] == "Maximum_Iterations_Exceeded"
+    assert monotone["start"] == "retry_monotone"
+    assert result["status"] == "balanced" and result["best_start"].startswith("retry")
 
 
 def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_foot(parts, planar_chain, params):
@@ -821,8 +900,10 @@ def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts
     ranked = sorted(sensitivity, key=lambda name: -abs(sensitivity[name]))
     assert abs(sensitivity[ranked[0]]) > 1e-3  # something binds
     for name in [*ranked[:3], ranked[-1]]:
-        v = [nlp(**{name: factor}).solve(point, -1.0, result["x"], result["multipliers"], retry=True)
+        v = [nlp(**{name: factor}).solve(point, -1.0, result["x"], result["multipliers"], result["bounds"])
              for factor in (1.01, 0.99)]
         assert all(r["success"] for r in v)
         finite_difference = (v[0]["v"] - v[1]["v"]) / (np.log(1.01) - np.log(0.99))
         assert finite_difference == pytest.approx(sensitivity[name], rel=0.1, abs=1e-4), name
+
+

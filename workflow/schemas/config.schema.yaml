@@ -421,8 +421,10 @@ properties:
         type: number
         minimum: 0
         maximum: 10
-        description: 'When the best optimum at a point fails the independent check, it is solved once more from itself
-          with every inequality this many check tolerances inside its limit (start "retry"); 0 disables the retry.'
+        description: 'When the best optimum at a point fails the independent check, it is solved again from itself,
+          first with larger margins only in the knot intervals where it failed (by its violation there), then, if no
+          such retry passes, with every inequality this many check tolerances inside its limit (start "retry"); 0
+          disables the retry.'
         unit: check tolerances
         default: 3.0
       linear_solver:

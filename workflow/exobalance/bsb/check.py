@@ -2,7 +2,8 @@
 time grid much finer than the collocation grid (between the points too).
 
 Each category's largest violation is compared with its tolerance; `max_violation` is the largest
-ratio (<= 1 passes). The trajectory comes from scipy's B-spline of the solution's control points (through the closed
+ratio (<= 1 passes), `interval_violation` the largest in each knot interval of the mesh (where a
+retry needs larger margins, bsb.solve). The trajectory comes from scipy's B-spline of the solution's control points (through the closed
 chain in double contact, whose pin and pitch are checked here),
 the dynamics from Pinocchio's RNEA (the planar root joint's torque is the leading foot's ground
 wrench), the actuator limits from the shared functions of `exobalance.actuator`.
@@ -44,9 +45,10 @@ class Tolerances:
 
 def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interval: int,
           tolerances: Tolerances) -> dict:
-    """Violations per category, max_violation, final vertical ground reaction, initial COM velocity,
-    of the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`. Pinocchio runs
-    time by time; the limits are then evaluated on all times at once. A NaN counts as an infinite
+    """Violations per category, max_violation, interval_violation (the largest ratio in each knot
+    interval, both its ends included), final vertical ground reaction, initial COM velocity, of
+    the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`. Pinocchio runs time
+    by time; the limits are then evaluated on all times at once. A NaN counts as an infinite
     violation."""
     mesh, chain = problem.mesh, problem.chain
     t = mesh.collocation_times(points_per_interval)
@@ -55,18 +57,23 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     fx, fy, mz = wrench.T
     lim, geometry = problem.limits, problem.geometry
     worst = dict.fromkeys(CATEGORIES, 0.0)
+    ratio_along = np.zeros(len(t))  # the largest ratio to its tolerance at each time
 
-    def record(name, values):
-        value = float(np.max(values)) if np.size(values) else 0.0
-        worst[name] = max(worst[name], np.inf if np.isnan(value) else value)
+    def record(name, values, at=slice(None)):
+        """values: one row per time of t (or of t[at]), any number of columns."""
+        values = np.asarray(values, float).reshape(len(t[at]), -1)
+        along = np.where(np.isnan(values), np.inf, values).max(axis=1, initial=0.0)
+        worst[name] = max(worst[name], float(along.max(initial=0.0)))
+        ratio_along[at] = np.maximum(ratio_along[at], along / getattr(tolerances, CATEGORIES[name][1]))
 
     lower, upper = chain.params.lower, chain.params.upper
     scales = problem.limit_scales  # the NLP's limits: the model's times these
     friction, heel_a, toe_b = lim.friction * scales["friction"], lim.heel_a * scales["heel_cop"], lim.toe_b * scales["toe_cop"]
     for j, joint in enumerate(problem.joints):
         state = problem.scaled_actuator_state(joint, Q[:, j], Qd[:, j], tau[:, j])
-        record("actuator_limit", [np.max(limit) for limit in problem.actuator.limits(*state)])
-    record("joint_limit", np.r_[(lower - Q).ravel(), (Q - upper).ravel()])
+        limits = [np.broadcast_to(limit, len(t)) for limit in problem.actuator.limits(*state)]
+        record("actuator_limit", np.column_stack(limits or [np.zeros(len(t))]))
+    record("joint_limit", np.c_[lower - Q, Q - upper])
     record("leading_contact_force", np.maximum(-fy, np.abs(fx) - friction * fy))
     # COP within the sole as the NLP states it: the ground moment a sole that cannot pull would
     # lack (Nm), well defined also when the foot carries almost no load
@@ -81,11 +88,13 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     final_fy = float(fy[-1] + W[-1][1])  # leading plus trailing vertical reaction at t_f
     data = pin_model.createData()
     com0 = pin.centerOfMass(pin_model, data, pm.full_configuration(Q[0]), pm.full_velocity(Qd[0]))
-    record("initial_com", np.abs(com0[:2] - np.asarray(point)))
+    record("initial_com", np.abs(com0[:2] - np.asarray(point)), at=slice(0, 1))
     v0 = float(data.vcom[0][0])
-    record("final_rest", np.r_[np.abs(Qd[-1]), np.abs(Qdd[-1])])
+    record("final_rest", np.r_[np.abs(Qd[-1]), np.abs(Qdd[-1])], at=slice(-1, None))
     ratios = {name: worst[name] / getattr(tolerances, CATEGORIES[name][1]) for name in worst}
-    return {"violations": worst, "max_violation": max(ratios.values()),
+    n = points_per_interval
+    intervals = [ratio_along[i * n: (i + 1) * n + 1].max() for i in range(mesh.intervals)]
+    return {"violations": worst, "max_violation": max(ratios.values()), "interval_violation": np.array(intervals),
             "worst_category": max(ratios, key=ratios.get), "final_vertical_reaction_N": final_fy,
             "v_check_mps": v0}
 

@@ -3,8 +3,8 @@
 1. Sweep (stage bsb), on the coarse sweep mesh: each grid row by continuation, left to right, every
    point started from its static configuration and from its left neighbour's solution (with its
    multipliers), then right to left from the right neighbour's; the better checked result wins
-   (`sweep_row`). An optimum that fails the independent check is solved once more from itself with
-   larger margins (start 'retry', in `solve.solve_point`).
+   (`sweep_row`). An optimum that fails the independent check is solved again from itself with
+   larger margins where it failed (start 'retry', `solve.retry`).
 2. Refinement (stages bsb_refine_points and bsb_refine): the sweep's solutions re-solved on the
    mode's converged mesh (`refine_points`, then `continue_row`).
 

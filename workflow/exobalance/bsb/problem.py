@@ -157,9 +157,10 @@ class BSBProblem:
         self.point, self.lbg_point, self.ubg_point = self._point_constraints(self.margins)
         self.boundary = self._boundary()
         self.lbg, self.ubg = self._bounds(self.lbg_point, self.ubg_point)
-        # the bounds of a retry with larger margins (the same NLP: only the bounds differ)
+        # the bounds of a retry with larger margins everywhere (the same NLP: only the bounds differ)
         self.retry_margins = retry_margins
         self.retry_bounds = self._bounds(*self._point_constraints(retry_margins)[1:]) if retry_margins else None
+        self._per_tolerance = {}  # tolerances: the point bounds' change per tolerance of margin (local_retry_bounds)
         # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
         # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer;
         # MUMPS with the AMF ordering 1.3-1.5x less time per iteration than its automatic choice,
@@ -192,10 +193,31 @@ class BSBProblem:
         return self._with_mumps
 
     def _bounds(self, lower_point, upper_point) -> tuple[np.ndarray, np.ndarray]:
-        """(lbg, ubg) of the NLP: the boundary equalities, then the point bounds at every point."""
+        """(lbg, ubg) of the NLP: the boundary equalities, then the point bounds at every point
+        (one row of lower_point, upper_point for all points, or one per point)."""
         n_boundary, n_points = self.boundary.numel_out(1), len(self.mesh.collocation_times())
-        return (np.r_[np.zeros(n_boundary), np.tile(lower_point, n_points)],
-                np.r_[np.zeros(n_boundary), np.tile(upper_point, n_points)])
+        return tuple(np.r_[np.zeros(n_boundary), np.broadcast_to(b, (n_points, len(self.lbg_point))).ravel()]
+                     for b in (lower_point, upper_point))
+
+    def local_retry_bounds(self, extra: np.ndarray, tolerances) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) of a local retry (the same NLP, other bounds): at the collocation points of each
+        knot interval i with extra[i] > 0 (both its ends) every inequality is imposed extra[i]
+        tolerances more inside its limit than the nominal margins (a two-sided row by at most a
+        quarter of its range from each side), elsewhere as nominal. The bounds are affine in the
+        margins, so the bounds without margins and with one tolerance give every extra."""
+        if tolerances not in self._per_tolerance:
+            zero, one = (self._point_constraints(m)[1:] for m in (Margins(), Margins.of(tolerances, 1.0)))
+            with np.errstate(invalid="ignore"):  # an infinite bound stays infinite
+                self._per_tolerance[tolerances] = [np.where(np.isfinite(z), o - z, 0.0) for z, o in zip(zero, one)]
+        d_lower, d_upper = self._per_tolerance[tolerances]
+        n = self.mesh.points_per_interval
+        k = np.arange(len(self.mesh.collocation_times()))
+        after, before = np.minimum(k // n, len(extra) - 1), np.maximum((k - 1) // n, 0)
+        at_point = np.maximum(extra[after], extra[before])[:, None]
+        with np.errstate(invalid="ignore"):  # inf - inf of a one-sided row: fmin and fmax skip the NaN
+            quarter = (self.ubg_point - self.lbg_point) / 4
+            return self._bounds(np.fmin(self.lbg_point + at_point * d_lower, self.lbg_point + quarter),
+                                np.fmax(self.ubg_point + at_point * d_upper, self.ubg_point - quarter))
 
     def _collocation_matrix(self) -> ca.DM:
         """A (n_z len(times) x n_x, sparse): z_k = A[k n_z:(k + 1) n_z] x, from the points' local
@@ -483,11 +505,12 @@ class BSBProblem:
         return x
 
     def solve(self, point, direction: float, x0: np.ndarray, multipliers: tuple | None = None,
-              retry: bool = False, monotone: bool = False) -> dict:
+              bounds: tuple | None = None, monotone: bool = False) -> dict:
         """One IPOPT solve from x0 (and the multipliers (lam_x, lam_g) of a neighbour's solution);
-        retry: with the retry margins' bounds; monotone: a primal-dual start with the monotone barrier."""
+        bounds: (lbg, ubg) other than the nominal ones (a retry's); monotone: a primal-dual start with
+        the monotone barrier."""
         start = time.perf_counter()
-        lbg, ubg = self.retry_bounds if retry else (self.lbg, self.ubg)
+        lbg, ubg = bounds if bounds is not None else (self.lbg, self.ubg)
         args = {"x0": x0, "p": np.r_[point, direction], "lbx": self.lbx, "ubx": self.ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if multipliers is not None:

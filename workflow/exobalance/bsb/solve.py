@@ -77,52 +77,47 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (kind, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
-    points), it is solved once more from itself with the retry margins (Start.RETRY; if that solution
-    fails the check too, once more with the monotone barrier, Start.RETRY_MONOTONE). If no
-    solution passes and a start broke down in the condensed KKT solver (BREAKDOWNS), that start is
-    solved once more by the same NLP with MUMPS (Start.MUMPS), so that no point is lost to the
-    faster solver. `attempts`: every start's record (starts.record), in order.
+    points), it is solved again from itself with larger margins in the knot intervals where it
+    failed (Start.RETRY, `retry`); if no solution passes and a start broke down in the condensed
+    KKT solver (BREAKDOWNS), that start is solved once more by the same NLP with MUMPS
+    (Start.MUMPS), so that no point is lost to the faster solver. `attempts`: every start's
+    record (starts.record), in order.
 
     status: 'balanced' (a checked solution), 'no_balanced_state' (IPOPT reports the problem locally
     infeasible from every start), or 'solver_failure' (anything else: iteration or time limit,
     restoration failure, a solution that fails the check)."""
     attempts = []
 
-    def attempt(name, x0, multipliers, retry=False, nlp=problem, monotone=False):
+    def attempt(name, x0, multipliers, bounds=None, nlp=problem, monotone=False):
         start = time.perf_counter()
         try:
-            result = guarded_solve(nlp, point, direction, x0, multipliers, retry, monotone)
+            result = guarded_solve(nlp, point, direction, x0, multipliers, bounds, monotone)
         except Exception as err:  # a crashing or hanging solve is a failure of this start, not of the run
             attempts.append({"start": name, "return_status": f"error: {err}"[:200], "iterations": 0,
                              "solve_s": time.perf_counter() - start, "v": np.nan})
             return
-        result["start"] = name
+        result["start"], result["bounds"] = name, bounds
         attempts.append(result)
         if result["success"]:
             result["check"] = check(nlp, pin_model, result["x"], point, check_points_per_interval, tolerances)
 
-    def passes(a) -> bool:  # a solution whose largest check violation is within its tolerance
-        return "check" in a and a["check"]["max_violation"] <= 1.0
-
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    if problem.retry_bounds is not None and optimum is not None and not passes(optimum):
-        attempt(Start.RETRY, optimum["x"], optimum["multipliers"], retry=True)
-        if not passes(attempts[-1]):
-            attempt(Start.RETRY_MONOTONE, optimum["x"], optimum["multipliers"], retry=True, monotone=True)
-    passed = [a for a in attempts if passes(a)]
+    if problem.retry_margins is not None and optimum is not None and not _passes(optimum):
+        retry(problem, optimum, tolerances, attempt, attempts)
+    passed = [a for a in attempts if _passes(a)]
     broken = [x0 for (_, x0, _), a in zip(starts, attempts) if a["return_status"] in BREAKDOWNS]
     if not passed and broken and problem.linear_solver.name == "condensed":
         attempt(Start.MUMPS, broken[0], None, nlp=problem.with_mumps())
-        passed = [a for a in attempts[-1:] if passes(a)]
+        passed = [a for a in attempts[-1:] if _passes(a)]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     work = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
               "solve_s": sum(a["solve_s"] for a in attempts),
               "attempts": [record(a) for a in attempts]}
     if best is not None:
         return {**work, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
-                "x": best["x"], "multipliers": best["multipliers"], "check": best["check"],
+                "x": best["x"], "multipliers": best["multipliers"], "bounds": best["bounds"], "check": best["check"],
                 "limit_sensitivity": problem.limit_sensitivities(best["x"], best["multipliers"][1], direction)}
     infeasible = all(a["return_status"] in INFEASIBLE for a in attempts)
     checked = [a for a in attempts if "check" in a]
@@ -130,6 +125,45 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     return {**work, "status": "no_balanced_state" if infeasible else "solver_failure", "v_extreme_mps": np.nan,
             "best_start": closest["start"] if closest else "", "x": closest["x"] if closest else None,
             "check": closest["check"] if closest else None}
+
+
+LOCAL_RETRY_ROUNDS = 2
+
+
+def retry(problem: BSBProblem, optimum: dict, tolerances, attempt, attempts: list) -> None:
+    """Solve a point's optimum that failed the check again from itself (with its multipliers),
+    first inside larger margins only in the knot intervals where it failed: as many tolerances
+    more as its violation there, the margin that would just make up for the overshoot between the
+    points were it unchanged (problem.local_retry_bounds); if that solution fails too, from it
+    with its own violations added, at most LOCAL_RETRY_ROUNDS times. Violations between the
+    collocation points are local (measured: single contact X = -0.16 m backward, 2.57 tolerances,
+    one actuator limit in one of 80 intervals), so margins raised only there keep the optimum
+    (-0.3366 m/s from -0.3373, against -0.3238 inside the retry margins everywhere). Last, if no
+    local round passed, inside the retry margins everywhere (problem.retry_bounds), from the
+    optimum. Every round is start 'retry'; one whose adaptive barrier solve returns no solution is
+    solved again with the monotone barrier ('retry_monotone'). `attempt`, `attempts`: solve_point's."""
+
+    def solved(x0: dict, bounds) -> bool:  # a round from x0's solution; True: its solution passed
+        attempt(Start.RETRY, x0["x"], x0["multipliers"], bounds)
+        if "check" not in attempts[-1]:
+            attempt(Start.RETRY_MONOTONE, x0["x"], x0["multipliers"], bounds, monotone=True)
+        return _passes(attempts[-1])
+
+    extra, latest = np.zeros(problem.mesh.intervals), optimum
+    for _ in range(LOCAL_RETRY_ROUNDS):
+        violation = latest["check"]["interval_violation"]
+        extra = extra + np.where(violation > 1.0, violation, 0.0)
+        if solved(latest, problem.local_retry_bounds(extra, tolerances)):
+            return
+        if "check" not in attempts[-1]:
+            break
+        latest = attempts[-1]
+    solved(optimum, problem.retry_bounds)
+
+
+def _passes(attempt: dict) -> bool:
+    """A solution whose largest check violation is within its tolerance."""
+    return "check" in attempt and attempt["check"]["max_violation"] <= 1.0
 
 
 def better_result(a: dict, b: dict, direction: float) -> dict:

@@ -12,8 +12,8 @@ class Start(enum.StrEnum):
     """What a solve starts from."""
     STATIC = "static"  # the trajectory that stays at a configuration reaching the point
     NEIGHBOUR = "neighbour"  # a neighbouring grid point's solution (in the sweep with its multipliers)
-    RETRY = "retry"  # the point's best optimum again, inside the retry margins (it failed the check)
-    RETRY_MONOTONE = "retry_monotone"  # the retry again with the monotone barrier (its solution failed the check too)
+    RETRY = "retry"  # the point's best optimum again, inside larger margins where it failed the check (solve.retry)
+    RETRY_MONOTONE = "retry_monotone"  # a retry again with the monotone barrier (the adaptive one returned no solution)
     MUMPS = "mumps"  # a start whose condensed KKT solve broke down, again with MUMPS (nothing passed the check)
     SWEEP = "sweep"  # the sweep's solution at the point, projected on the converged mesh
     REST = "rest"  # the trajectory that stays where the sweep's solution comes to rest
