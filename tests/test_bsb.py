@@ -62,6 +62,18 @@ def test_mesh_basis_is_a_partition_of_unity_with_consistent_derivatives():
     assert len(times) == 4 * 3 + 1 and times[0] == 0 and times[-1] == SMALL.horizon
 
 
+def test_time_intervals_are_the_knot_intervals_each_collocation_time_lies_in_or_bounds():
+    """Mesh.time_intervals against the breakpoints: the interval [b_i, b_i+1) a time lies in (t_f:
+    the last one), and the interval (b_i, b_i+1] (t = 0: the first one)."""
+    for points in (None, 7):
+        times = SMALL.collocation_times(points)
+        after, before = SMALL.time_intervals(points)
+        b = SMALL.breakpoints
+        np.testing.assert_array_equal(after, np.clip(np.searchsorted(b, times, side="right") - 1, 0, SMALL.intervals - 1))
+        np.testing.assert_array_equal(before, np.clip(np.searchsorted(b, times, side="left") - 1, 0, SMALL.intervals - 1))
+        assert (after != before).sum() == SMALL.intervals - 1  # the inner knots
+
+
 def test_local_basis_holds_every_nonzero_basis_value_at_its_knot_interval():
     """mesh.local_basis (the compiled point derivatives' basis values) against the full basis: at
     the collocation times, the knots included, and between them."""
@@ -905,5 +917,3 @@ def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts
         assert all(r["success"] for r in v)
         finite_difference = (v[0]["v"] - v[1]["v"]) / (np.log(1.01) - np.log(0.99))
         assert finite_difference == pytest.approx(sensitivity[name], rel=0.1, abs=1e-4), name
-
-

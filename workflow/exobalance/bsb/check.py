@@ -92,9 +92,10 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     v0 = float(data.vcom[0][0])
     record("final_rest", np.r_[np.abs(Qd[-1]), np.abs(Qdd[-1])], at=slice(-1, None))
     ratios = {name: worst[name] / getattr(tolerances, CATEGORIES[name][1]) for name in worst}
-    n = points_per_interval
-    intervals = [ratio_along[i * n: (i + 1) * n + 1].max() for i in range(mesh.intervals)]
-    return {"violations": worst, "max_violation": max(ratios.values()), "interval_violation": np.array(intervals),
+    intervals = np.zeros(mesh.intervals)
+    for of_time in mesh.time_intervals(points_per_interval):  # a time at an inner knot counts for both
+        np.maximum.at(intervals, of_time, ratio_along)
+    return {"violations": worst, "max_violation": max(ratios.values()), "interval_violation": intervals,
             "worst_category": max(ratios, key=ratios.get), "final_vertical_reaction_N": final_fy,
             "v_check_mps": v0}
 

@@ -36,6 +36,13 @@ class Mesh:
         inner = (b[:-1, None] + (b[1:] - b[:-1])[:, None] * np.arange(k)[None, :] / k).ravel()
         return np.r_[inner, self.horizon]
 
+    def time_intervals(self, points_per_interval: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """For each of collocation_times(points_per_interval): the knot interval it lies in or begins,
+        and the one it lies in or ends (the two differ only at an inner knot)."""
+        k = np.arange(len(self.collocation_times(points_per_interval)))
+        n = points_per_interval or self.points_per_interval
+        return np.minimum(k // n, self.intervals - 1), np.maximum((k - 1) // n, 0)
+
     def basis(self, times, derivative: int = 0) -> np.ndarray:
         """Values (len(times) x n_control) of the B-spline basis functions or their derivative."""
         out = np.empty((len(times), self.n_control))

@@ -210,9 +210,7 @@ class BSBProblem:
             with np.errstate(invalid="ignore"):  # an infinite bound stays infinite
                 self._per_tolerance[tolerances] = [np.where(np.isfinite(z), o - z, 0.0) for z, o in zip(zero, one)]
         d_lower, d_upper = self._per_tolerance[tolerances]
-        n = self.mesh.points_per_interval
-        k = np.arange(len(self.mesh.collocation_times()))
-        after, before = np.minimum(k // n, len(extra) - 1), np.maximum((k - 1) // n, 0)
+        after, before = self.mesh.time_intervals()
         at_point = np.maximum(extra[after], extra[before])[:, None]
         with np.errstate(invalid="ignore"):  # inf - inf of a one-sided row: fmin and fmax skip the NaN
             quarter = (self.ubg_point - self.lbg_point) / 4
