@@ -765,6 +765,40 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
     assert [r["v_extreme_mps"] for r in results] == [0.8, 0.9, 0.8] and all(r["starts"] == 3 for r in results)
 
 
+def test_a_point_whose_neighbour_start_is_infeasible_is_solved_cold_from_each_neighbour(monkeypatch):
+    """On a concave row (1.0, 0.95, 0.85, 0.6 m/s: no point below its neighbours' chord), X = 0.04 m's
+    start from its better neighbour X = 0.02 m ends locally infeasible; it is then solved from both
+    neighbours' solutions without their multipliers on the cold NLP, once each (from X = 0.06 m it
+    reaches 0.88 m/s). Only X = 0.06 m, whose better neighbour improved, is then started from it again."""
+    v_sweep = [1.0, 0.95, 0.85, 0.6]
+    calls = []
+
+    def solve_point(problem, pin_model, point, direction, starts, tolerances, check_points):
+        (name, x0, multipliers), = starts
+        i, j = int(round(point[0] / 0.02)), int(x0[0])
+        calls.append((name, i, j, problem.name, multipliers is None))
+        if (name, i) == ("better_neighbour", 2):
+            return {"status": "no_balanced_state", "v_extreme_mps": np.nan, "x": None, "best_start": "",
+                    "starts": 1, "iterations": 195, "solve_s": 0.0,
+                    "attempts": [_attempt(name, "Infeasible_Problem_Detected", 195)]}
+        v = {"static": 0.1, "neighbour_cold": 0.88 if j == 3 else 0.8}.get(name, v_sweep[i])
+        return {"status": "balanced", "v_extreme_mps": v, "x": np.array([i]), "multipliers": (np.zeros(1),),
+                "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0,
+                "attempts": [_attempt(name, "Solve_Succeeded", 1, v)]}
+
+    monkeypatch.setattr(bsb_method, "solve_point", solve_point)
+    monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
+    near, cold = (_Stub(name=name, static_start=lambda reach: np.array([-1])) for name in ("near", "cold"))
+    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    points = np.array([[0.02 * i, 1.0] for i in range(4)])
+    results = bsb.refine_row(setup, bsb.RefineNLPs(near, cold), SWEEP, points, np.zeros(4), "forward", None)
+    assert sorted(calls[8:11]) == [("better_neighbour", i, i - 1, "near", False) for i in (1, 2, 3)]
+    assert calls[11:13] == [("neighbour_cold", 2, 1, "cold", True), ("neighbour_cold", 2, 3, "cold", True)]
+    assert calls[13:] == [("better_neighbour", 3, 2, "near", False)]
+    assert results[2]["v_extreme_mps"] == 0.88 and results[2]["best_start"] == "neighbour_cold"
+    assert results[2]["starts"] == 5 and [r["v_extreme_mps"] for r in results[::3]] == [1.0, 0.6]
+
+
 @pytest.mark.parametrize("step, retries", [(5e-5, 0), (5e-4, 2)])
 def test_a_neighbour_is_tried_again_only_after_it_improved_by_more_than_the_threshold(monkeypatch, step, retries):
     """X = 0.02 and 0.04 m (0.5, 0.45 m/s) both lie below their neighbours' chord; each one's start

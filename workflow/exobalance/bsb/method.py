@@ -26,7 +26,8 @@ each neighbour's refined solution, and (in the modes of bsb.refine.better_neighb
 other point from each neighbour whose d * v_extreme is larger, until no such start is left
 (`row_starts`): a boundary varies smoothly with x, and such a dip is a worse local optimum
 (measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from X = -0.28 m's solution). Each
-start carries the neighbour's multipliers, so it costs a warm solve.
+start carries the neighbour's multipliers, so it costs a warm solve; where one ends locally
+infeasible, the point is solved cold from each neighbour's solution.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
 bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
 """
@@ -44,7 +45,7 @@ from exobalance.bsb.results import (
     stored_solution,
 )
 from exobalance.bsb.setup import RefineNLPs, Setup
-from exobalance.bsb.solve import better_result, solve_point, stored_candidate
+from exobalance.bsb.solve import INFEASIBLE, better_result, solve_point, stored_candidate
 from exobalance.bsb.starts import Start
 
 
@@ -130,7 +131,13 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
     the pass along the row (row_starts: from the neighbours' refined solutions at every point below
     its neighbours' chord or, if nlps.better_neighbour, with a better neighbour), until no new start
-    is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS)."""
+    is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS). A point where such a start ends locally infeasible is
+    solved once more from each balanced neighbour's solution without its multipliers, by the cold
+    NLP's barrier ('neighbour_cold'): the multipliers hold IPOPT near the neighbour's active set,
+    from which it can find no feasible trajectory (measured: single contact X = 0.26 m forward,
+    both better-neighbour starts infeasible, from the other neighbour cold -0.0136 against the
+    sweep start's -0.0144 m/s; at every point, these starts gain more than 1e-4 m/s only there and
+    at one other point, for about 150 CPU s per direction, so they are not made everywhere)."""
     direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
@@ -140,6 +147,7 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
                 _solve(setup, nlps.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"],
                                                                       results[previous].get("multipliers")), results, log)
     tried = {}  # (point, neighbour): the neighbour's d * v when its solution was last tried there
+    tried_cold = set()  # (point, neighbour) solved cold from the neighbour's solution
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
                           for r in results])
@@ -147,10 +155,28 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
                   if speed[j] > tried.get((i, j), -np.inf) + NEIGHBOUR_RETRY_MIN_GAIN_MPS]
         if not starts:
             return results
+        infeasible = set()
         for i, j, kind in starts:
             tried[i, j] = speed[j]
-            _solve(setup, nlps.near, points, i, direction_name, (kind, results[j]["x"], results[j].get("multipliers")),
-                   results, log)
+            result = _solve(setup, nlps.near, points, i, direction_name,
+                            (kind, results[j]["x"], results[j].get("multipliers")), results, log)
+            if result["attempts"][0]["return_status"] in INFEASIBLE:
+                infeasible.add(i)
+        for i, j in balanced_neighbours(points[:, 0], speed, sorted(infeasible)):
+            if (i, j) not in tried_cold:
+                tried_cold.add((i, j))
+                _solve(setup, nlps.cold, points, i, direction_name, (Start.NEIGHBOUR_COLD, results[j]["x"], None),
+                       results, log)
+
+
+def balanced_neighbours(x: np.ndarray, speed: np.ndarray, indices) -> list[tuple[int, int]]:
+    """(point i, neighbour j) for each of the points `indices` (into x, any order) and each of its
+    neighbours along x that is balanced (speed, d * v_extreme, not NaN)."""
+    order = np.argsort(x)
+    rank = np.empty(len(x), int)
+    rank[order] = np.arange(len(x))
+    return [(int(i), int(order[k])) for i in indices for k in (rank[i] - 1, rank[i] + 1)
+            if 0 <= k < len(x) and not np.isnan(speed[order[k]])]
 
 
 def row_starts(x: np.ndarray, speed: np.ndarray, better_neighbour: bool = True) -> list[tuple[int, int, Start]]:
@@ -163,12 +189,11 @@ def row_starts(x: np.ndarray, speed: np.ndarray, better_neighbour: bool = True) 
     order = np.argsort(x)
     chord = set(order[below_chord(x[order], speed[order])])
     starts = []
-    for k, i in enumerate(order):
-        for j in order[[m for m in (k - 1, k + 1) if 0 <= m < len(order)]]:
-            if i in chord:
-                starts.append((int(i), int(j), Start.CHORD))
-            elif better_neighbour and speed[j] > speed[i]:  # False wherever a NaN is involved
-                starts.append((int(i), int(j), Start.BETTER_NEIGHBOUR))
+    for i, j in balanced_neighbours(x, speed, order):
+        if i in chord:
+            starts.append((i, j, Start.CHORD))
+        elif better_neighbour and speed[j] > speed[i]:  # False wherever a NaN is involved
+            starts.append((i, j, Start.BETTER_NEIGHBOUR))
     return starts
 
 
@@ -197,8 +222,9 @@ def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
 
 
 def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direction_name: str, start: tuple,
-           results: list[dict | None], log) -> None:
-    """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result)."""
+           results: list[dict | None], log) -> dict:
+    """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result);
+    returns this start's own result."""
     direction = DIRECTIONS[direction_name]
     result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
                          setup.check_points_per_interval)
@@ -206,6 +232,7 @@ def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direct
         log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
             f"v={result['v_extreme_mps']:.4f} ({result['attempts'][-1]['return_status']}; {result['solve_s']:.2f} s)")
     results[i] = result if results[i] is None else better_result(results[i], result, direction)
+    return result
 
 
 def below_chord(x: np.ndarray, speed: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ class Start(enum.StrEnum):
     REST = "rest"  # the trajectory that stays where the sweep's solution comes to rest
     CHORD = "chord"  # a neighbour's refined solution, at a point below its neighbours' chord
     BETTER_NEIGHBOUR = "better_neighbour"  # a neighbour's refined solution, where that neighbour's value is better
+    NEIGHBOUR_COLD = "neighbour_cold"  # a neighbour's refined solution without its multipliers, the cold barrier
     PREVIOUS_MESH = "previous_mesh"  # convergence study: the previous mesh's solution, projected
     REFINED = "refined"  # convergence study: the refined solution, projected
     SWEEP_AS_STORED = "sweep_as_stored"  # convergence study: the stored solution itself, checked, not solved
