@@ -133,11 +133,11 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     its neighbours' chord or, if nlps.better_neighbour, with a better neighbour), until no new start
     is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS). A point where such a start ends locally infeasible is
     solved once more from each balanced neighbour's solution without its multipliers, by the cold
-    NLP's barrier ('neighbour_cold'): the multipliers hold IPOPT near the neighbour's active set,
-    from which it can find no feasible trajectory (measured: single contact X = 0.26 m forward,
-    both better-neighbour starts infeasible, from the other neighbour cold -0.0136 against the
-    sweep start's -0.0144 m/s; at every point, these starts gain more than 1e-4 m/s only there and
-    at one other point, for about 150 CPU s per direction, so they are not made everywhere)."""
+    NLP's barrier, which first moves into the interior instead of staying near the neighbour's
+    optimum ('neighbour_cold'; measured: single contact X = 0.26 m forward, both better-neighbour
+    starts infeasible, from the other neighbour cold -0.0136 against the sweep start's -0.0144 m/s;
+    made at every point, these starts gained more than 1e-4 m/s only there and at one other point,
+    for 413 CPU s in the two directions, so they are not made everywhere)."""
     direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
