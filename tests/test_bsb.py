@@ -683,14 +683,14 @@ class _Stub:
 
 def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
     """refine_row forward on n points 2 cm apart with bsb.solve_point replaced by `solve_point`;
-    a start's x is the index of the point it belongs to (the static start's: -1)."""
+    a start's x is the index of the point it belongs to (the static start's: -1); the near and
+    cold NLPs are stubs named 'near' and 'cold'."""
     monkeypatch.setattr(bsb_method, "solve_point", solve_point)
     monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
-    problem = _Stub(static_start=lambda reach: np.array([-1]))
+    near, cold = (_Stub(name=name, static_start=lambda reach: np.array([-1])) for name in ("near", "cold"))
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
-    return bsb.refine_row(setup, bsb.RefineNLPs(problem, problem), SWEEP, points, np.zeros(n),
-                                 "forward", None)
+    return bsb.refine_row(setup, bsb.RefineNLPs(near, cold), SWEEP, points, np.zeros(n), "forward", None)
 
 
 @pytest.mark.parametrize("gain", [True, False])
@@ -786,12 +786,7 @@ def test_a_point_whose_neighbour_start_is_infeasible_is_solved_cold_from_each_ne
                 "best_start": name, "starts": 1, "iterations": 1, "solve_s": 0.0,
                 "attempts": [_attempt(name, "Solve_Succeeded", 1, v)]}
 
-    monkeypatch.setattr(bsb_method, "solve_point", solve_point)
-    monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
-    near, cold = (_Stub(name=name, static_start=lambda reach: np.array([-1])) for name in ("near", "cold"))
-    setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
-    points = np.array([[0.02 * i, 1.0] for i in range(4)])
-    results = bsb.refine_row(setup, bsb.RefineNLPs(near, cold), SWEEP, points, np.zeros(4), "forward", None)
+    results = _refine_stubbed_row(monkeypatch, solve_point, 4)
     assert sorted(calls[8:11]) == [("better_neighbour", i, i - 1, "near", False) for i in (1, 2, 3)]
     assert calls[11:13] == [("neighbour_cold", 2, 1, "cold", True), ("neighbour_cold", 2, 3, "cold", True)]
     assert calls[13:] == [("better_neighbour", 3, 2, "near", False)]
