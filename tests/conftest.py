@@ -4,12 +4,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from exobalance.core import tables
+from exobalance.core import codegen, tables
 from exobalance.mina import chain, model, pinocchio_model
 from exobalance.mina import workspace as ws
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+
+
+def pytest_sessionstart(session):
+    """Most tests build compiled NLPs: without a working C compiler, say so once, first."""
+    try:
+        codegen.check_compiler()
+    except (codegen.CompilerError, codegen.CacheError) as err:
+        pytest.exit(f"the tests need a C compiler and a private build cache: {err}", returncode=2)
 
 
 def table_path(name: str) -> Path:

@@ -62,10 +62,11 @@ def copy_repo(dest: Path) -> Path:
     return dest
 
 
-def snakemake(workdir: Path, *args, configs=(), check=True):
-    """Run snakemake on the smoke config (plus `configs` on top of it) in `workdir`."""
+def snakemake(workdir: Path, *args, configs=(), check=True, env=None):
+    """Run snakemake on the smoke config (plus `configs` on top of it) in `workdir`, with the
+    environment variables `env` set."""
     cmd = [SNAKEMAKE, "--cores", "2", *args, "--configfile", "config/smoke.yaml", *map(str, configs)]
-    done = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True)
+    done = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env={**os.environ, **(env or {})})
     if check and done.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed:\n{done.stdout}\n{done.stderr}")
     return done
@@ -347,6 +348,15 @@ def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
     assert "-1.0 is less than or equal to the minimum of 0" in message
     assert "['physics']['gravity_mps2']" in message
     assert "localrule" not in message
+
+
+def test_a_missing_compiler_stops_before_any_job(smoke_run, tmp_path):
+    env = {"CC": "no-such-cc", "EXOBALANCE_CACHE": str(tmp_path / "cache")}
+    done = snakemake(smoke_run, "--forceall", check=False, env=env)
+    message = done.stdout + done.stderr
+    assert done.returncode != 0
+    assert "before any job: the C compiler 'no-such-cc'" in message and "apt-get install gcc" in message
+    assert "localrule" not in message and "rule model" not in message
 
 
 def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):

@@ -1,11 +1,15 @@
-# Checks that run before any job: the config against its schema, every table against its spec.
+# Checks that run before any job: the config against its schema, every table against its spec; and,
+# once the run has jobs to do, everything it compiles (a missing C compiler stops it there).
 import mimetypes
+import time
 
 from snakemake.exceptions import WorkflowError
+from snakemake.logging import logger
 from snakemake.utils import validate
 
+from exobalance import prebuild
 from exobalance.bsb.linear_solver import LinearSolver
-from exobalance.core import provenance
+from exobalance.core import codegen, provenance
 from exobalance.core.tables import TableError, load_all
 from exobalance.mina.actuator import joint_actuator
 
@@ -34,6 +38,17 @@ try:  # the actuator model must be buildable from its table before any BSB job
     joint_actuator(TABLES, config["bsb"]["actuator"], config["actuator"]["gear_ratio_degree"])
 except ValueError as err:
     raise WorkflowError(f"config bsb.actuator: {err}") from None
+
+
+
+onstart:
+    started = time.perf_counter()
+    try:
+        prebuild.compile_run(TABLES, config)
+    except (codegen.CompilerError, codegen.CacheError) as err:
+        raise WorkflowError(f"before any job: {err}") from None
+    logger.info(f"compiled code ready in {codegen.cache_dir()} ({time.perf_counter() - started:.1f} s)")
+
 
 mimetypes.add_type("application/vnd.apache.parquet", ".parquet")  # for `snakemake --report`
 

@@ -56,7 +56,7 @@ def library() -> tuple[str, ctypes.CDLL]:
     It is linked to the BLAS of the CasADi wheel (for dsyrk), which IPOPT uses too."""
     blas = Path(ca.__file__).parent
     path = codegen.compile_library(SOURCE, "condensed_kkt", ("-O3",),
-                                   (f"-L{blas}", "-l:libcasadi-tp-openblas.so", f"-Wl,-rpath,{blas}"))
+                                   (str(blas / "libcasadi-tp-openblas.so"), f"-Wl,-rpath,{blas}"))
     handle = ctypes.CDLL(str(path))
     handle.condensed_configure.argtypes = [ctypes.c_int, ctypes.POINTER(ctypes.c_int), ctypes.c_double]
     handle.condensed_configure.restype = ctypes.c_int
