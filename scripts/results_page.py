@@ -3,6 +3,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from exobalance.bsb.summary import most_binding
 from exobalance.core import results_page, stage
 
 
@@ -10,6 +11,7 @@ def main(smk):
     texts = {name: Path(smk.input[f"{name}_markdown"]).read_text() for name in ("compare", "bsb", "shaping")}
     tables = {name: pd.read_parquet(smk.input[name]) for name in ("summary", "gait_inside", "binding", "convergence",
                                                                          "gait_checks")}
+    tables["most_binding"] = most_binding(tables.pop("binding"), ["mode", "direction"])
     stage.write_outputs(smk, texts={"page": results_page.page(texts, tables)})
 
 

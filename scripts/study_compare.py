@@ -1,7 +1,7 @@
 """Stage study_compare: a study's variants side by side (envelopes, balanced ranges, the paper run,
 the nesting of looser and tighter variants, binding limits, the gait inside), its figure and summary."""
 import pandas as pd
-from exobalance.bsb import study
+from exobalance.bsb import Start, study
 from exobalance.core import figures, stage
 
 
@@ -13,7 +13,8 @@ def main(smk):
     tables = study.compare(frames, spec, paper[0] if paper else None, pd.read_parquet(smk.input.com),
                            smk.params.paper_rows_m)
     stage.write_outputs(smk, tables=tables, texts={"summary": study.summary_markdown(spec["title"], tables)},
-                        figures={"figure": figures.study_boundaries(tables["envelopes"], spec["title"])})
+                        figures={"figure": figures.study_boundaries(tables["envelopes"], spec["title"],
+                                                                           Start.TIGHTER_AS_STORED)})
 
 
 if __name__ == "__main__":

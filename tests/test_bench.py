@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from conftest import CONFIG
 from exobalance import bsb
-from exobalance.bsb import bench
+from exobalance.bsb import bench, summary
 from exobalance.mina import workspace as ws
 
 
@@ -75,7 +75,7 @@ def test_a_reference_revision_is_unpacked_with_its_own_pipeline(tmp_path):
 def test_balanced_ranges_span_the_balanced_points_of_each_row():
     rows = _rows([("forward", -0.1, "solver_failure", np.nan), ("forward", 0.0, "balanced", 0.5),
                   ("forward", 0.1, "balanced", 0.3), ("forward", 0.2, "no_balanced_state", np.nan)])
-    ranges = bench.balanced_ranges(rows).iloc[0]
+    ranges = summary.balanced_ranges(rows).iloc[0]
     assert (ranges["x_min_m"], ranges["x_max_m"], ranges["balanced"]) == (0.0, 0.1, 2)
 
 

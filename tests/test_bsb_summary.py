@@ -224,7 +224,7 @@ def test_a_height_studys_figure_names_each_row_by_its_height_and_only_where_the_
             for y in heights for x in (-0.1, 0.0) for d, v in (("forward", 1.0 - x), ("backward", -1.0 - x))]
     envelope = pd.DataFrame(rows, columns=["mode", "com_y_m", "com_x_m", "direction", "v_extreme_mps"])
     envelope = envelope.assign(variant="rows", label="LLA, two rows", status="balanced", best_start="static")
-    fig = figures.study_boundaries(envelope, "COM height")
+    fig = figures.study_boundaries(envelope, "COM height", "tighter_as_stored")
     legends = [[t.get_text() for t in ax.get_legend().get_texts()] for ax in fig.axes]
     assert legends == [["Y = 0.90 m", "Y = 1.00 m"], ["Y = 0.90 m"]]
     assert fig.get_suptitle() == "LLA, two rows"

@@ -47,6 +47,7 @@ import pandas as pd
 import yaml
 
 from exobalance import bsb
+from exobalance.bsb.summary import balanced_ranges
 from exobalance.core import processes, provenance, tables
 
 RUNS = {"method": 2, "reference": 2, "baseline": 1}  # run: Snakemake's cores, or the baseline's worker processes
@@ -118,12 +119,10 @@ def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBPr
     refinement's iteration limit, no IPOPT time limit."""
     options = {"ipopt.max_wall_time": 1e6, "ipopt.mumps_pivot_order": 7, "ipopt.mumps_permuting_scaling": 7,
                "ipopt.max_iter": int(bsb_config["refine"]["max_iterations"])}
-    problem = dataclasses.replace(setup, retry_margins=None).problem(
-        mode, bsb.Mesh.from_config(bsb_config["refine"][mode]), "plain", **options)
-    # but the refinement's hard limit: a solve stuck inside one MUMPS factorization (single
-    # X = -0.32 m forward: over 100 min) would otherwise never end
-    problem.hard_time_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
-    return problem
+    # but the refinement's hard limit: a solve stuck inside one MUMPS factorization would otherwise never end
+    hard_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
+    return dataclasses.replace(setup, retry_margins=None).problem(
+        mode, bsb.Mesh.from_config(bsb_config["refine"][mode]), "plain", hard_time_limit_s=hard_limit, **options)
 
 
 def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray, reach: np.ndarray,
@@ -197,13 +196,6 @@ def compare(other: pd.DataFrame, method: pd.DataFrame, other_name: str = "baseli
     allowed = TOLERANCE * both[f"v_extreme_mps_{other_name}"].abs()
     both["beyond_tolerance"] = lost | (other_balanced & (both["gain_mps"] < -allowed))
     return both
-
-
-def balanced_ranges(rows: pd.DataFrame) -> pd.DataFrame:
-    """Per mode, direction and row: the lowest and highest X of the balanced points, and how many."""
-    balanced = rows[rows["status"] == "balanced"]
-    return (balanced.groupby(["mode", "direction", "com_y_m"])["com_x_m"].agg(["min", "max", "count"])
-            .rename(columns={"min": "x_min_m", "max": "x_max_m", "count": "balanced"}).reset_index())
 
 
 def summary(comparison: pd.DataFrame, other_name: str = "baseline") -> str:

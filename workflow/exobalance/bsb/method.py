@@ -38,12 +38,7 @@ import pandas as pd
 
 from exobalance.bsb.mesh import Mesh
 from exobalance.bsb.problem import DIRECTIONS, BSBProblem
-from exobalance.bsb.results import (
-    _sweep_at,
-    result_rows,
-    stored_final_configuration,
-    stored_solution,
-)
+from exobalance.bsb.results import result_rows, stored_final_configuration, stored_solution, sweep_at
 from exobalance.bsb.setup import RefineNLPs, Setup
 from exobalance.bsb.solve import INFEASIBLE, better_result, solve_point, stored_candidate
 from exobalance.bsb.starts import Start
@@ -120,7 +115,7 @@ def part_indices(points: np.ndarray, sweep_rows: pd.DataFrame, parts: int, part:
     """The points (indices into `points`) whose refine_points step is part `part` of `parts` (stage
     bsb_refine_points): the points the sweep balanced, in the order of `points`, dealt out in turn, so
     that each part gets an equal share of the solves (the others need none)."""
-    balanced = np.flatnonzero(_sweep_at(points, sweep_rows)["status"].to_numpy() == "balanced")
+    balanced = np.flatnonzero(sweep_at(points, sweep_rows)["status"].to_numpy() == "balanced")
     return balanced[part::parts]
 
 

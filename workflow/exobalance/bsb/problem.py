@@ -28,7 +28,6 @@ import scipy.sparse as sp
 
 from exobalance.bsb.linear_solver import LinearSolver, time_order
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.solve import hard_time_limit
 from exobalance.core import codegen
 from exobalance.mina.actuator import DHJoint
 from exobalance.mina.chain import PlanarChain
@@ -59,6 +58,12 @@ class Margins:
     @classmethod
     def of(cls, tolerances, fraction: float) -> "Margins":
         return cls(*(fraction * getattr(tolerances, f) for f in cls.__dataclass_fields__))
+
+
+def hard_time_limit(max_wall_time_s: float) -> float:
+    """The time after which `solve.guarded_solve` kills a solve: IPOPT checks its own wall time limit
+    only between iterations, so a solve stuck inside one factorization needs this one."""
+    return 2.0 * max_wall_time_s + 10.0
 
 
 def _wrapped(angle):
@@ -116,7 +121,9 @@ class BSBProblem:
                   gathered and summed into the NLP's (the pipeline's);
       'expanded'  CasADi's automatic derivatives of the NLP expanded to SX (the reference);
       'plain'     CasADi's automatic derivatives of the MX NLP (the benchmark's baseline).
-    A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers."""
+    A cold solver starts from a trajectory alone, a warm one also from a neighbour's multipliers.
+    hard_time_limit_s: when `solve.guarded_solve` kills a solve (default: hard_time_limit of IPOPT's
+    max_wall_time)."""
 
     ASSEMBLIES = ("compiled", "expanded", "plain")
     # the adaptive barrier from a primal-dual start too: measured on the single contact backward
@@ -130,7 +137,8 @@ class BSBProblem:
     def __init__(self, chain: PlanarChain, joints: list[DHJoint], actuator, contact: ContactKinematics,
                  geometry: ContactGeometry, limits: ContactLimits, mesh: Mesh, ipopt_options: dict | None = None,
                  margins=None, assembly: str = "compiled", retry_margins=None,
-                 linear_solver: LinearSolver | None = None, limit_scales: dict | None = None):
+                 linear_solver: LinearSolver | None = None, limit_scales: dict | None = None,
+                 hard_time_limit_s: float | None = None):
         if assembly not in self.ASSEMBLIES:
             raise ValueError(f"assembly must be one of {self.ASSEMBLIES}, got {assembly!r}")
         self.chain, self.joints, self.actuator, self.contact = chain, joints, actuator, contact
@@ -168,7 +176,8 @@ class BSBProblem:
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
-        self.hard_time_limit = hard_time_limit(float(options.get("ipopt.max_wall_time", np.inf)))
+        self.hard_time_limit = (hard_time_limit(float(options.get("ipopt.max_wall_time", np.inf)))
+                                if hard_time_limit_s is None else float(hard_time_limit_s))
         self.linear_solver = linear_solver or LinearSolver()
         self.variable_order = time_order(n, self.n_u + self.n_wrench)
         options.update(self.linear_solver.ipopt_options())
@@ -188,8 +197,7 @@ class BSBProblem:
         """The same NLP solved with MUMPS (built on first use, then kept; the same hard time limit)."""
         if self._with_mumps is None:
             self._with_mumps = BSBProblem(*self._arguments, linear_solver=LinearSolver("mumps"),
-                                          limit_scales=self.limit_scales)
-            self._with_mumps.hard_time_limit = self.hard_time_limit
+                                          limit_scales=self.limit_scales, hard_time_limit_s=self.hard_time_limit)
         return self._with_mumps
 
     def _bounds(self, lower_point, upper_point) -> tuple[np.ndarray, np.ndarray]:

@@ -75,7 +75,7 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
                  check_points_per_interval: int, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     """One row per point (bsb.RESULT_COLUMNS): the refined result, or where there is none the
     sweep's row (`refined` False), with the sweep's outcome beside it (sweep_<column>)."""
-    sweep = _sweep_at(points, sweep_rows)
+    sweep = sweep_at(points, sweep_rows)
     done = np.array([r is not None for r in results], bool)
     refined = result_rows(problem, points[done], direction_name, [r for r in results if r is not None],
                           check_points_per_interval)
@@ -88,7 +88,7 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
     return table
 
 
-def _sweep_at(points: np.ndarray, sweep_rows: pd.DataFrame) -> pd.DataFrame:
+def sweep_at(points: np.ndarray, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     """The sweep's rows at `points`, in their order; an error if one is missing."""
     key = ["com_x_m", "com_y_m"]
     sweep = pd.DataFrame(points, columns=key).merge(sweep_rows, on=key, how="left", validate="one_to_one")

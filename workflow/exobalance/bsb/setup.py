@@ -54,12 +54,13 @@ class Setup:
                    LinearSolver.from_config(bsb))
 
     def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", linear_solver: LinearSolver | None = None,
-                **ipopt_options) -> BSBProblem:
-        """The NLP of `mode` on `mesh`, with the config's linear solver unless `linear_solver` is given."""
+                hard_time_limit_s: float | None = None, **ipopt_options) -> BSBProblem:
+        """The NLP of `mode` on `mesh`, with the config's linear solver unless `linear_solver` is given
+        (hard_time_limit_s: BSBProblem's)."""
         contact = ContactKinematics(self.chain, self.geometry, mode)
         return BSBProblem(self.chain, self.joints, self.actuator, contact, self.geometry, self.limits, mesh,
                           {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins,
-                          linear_solver or self.linear_solver)
+                          linear_solver or self.linear_solver, hard_time_limit_s=hard_time_limit_s)
 
 
 

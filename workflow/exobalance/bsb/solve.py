@@ -23,12 +23,6 @@ INFEASIBLE = ("Infeasible_Problem_Detected",)
 BREAKDOWNS = ("Error_In_Step_Computation", "Restoration_Failed", "Invalid_Number_Detected", "Internal_Error")
 
 
-def hard_time_limit(max_wall_time_s: float) -> float:
-    """The time after which `guarded_solve` kills a solve: IPOPT checks its own wall time limit only
-    between iterations, so a solve stuck inside one factorization needs this one."""
-    return 2.0 * max_wall_time_s + 10.0
-
-
 def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> None:
     die_with_parent(parent_pid)
     try:

@@ -16,9 +16,8 @@ import copy
 import numpy as np
 import pandas as pd
 
-from exobalance.bsb.bench import balanced_ranges
 from exobalance.bsb.starts import Start
-from exobalance.bsb.summary import binding_limits, gait_against_rows, most_binding
+from exobalance.bsb.summary import balanced_ranges, binding_limits, gait_against_rows, most_binding
 from exobalance.core.results_page import markdown_table
 
 PAPER_BSB_DIR = "results/bsb"

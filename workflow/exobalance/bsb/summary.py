@@ -105,6 +105,13 @@ def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def balanced_ranges(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per mode, direction and row: the lowest and highest X of the balanced points, and how many."""
+    balanced = rows[rows["status"] == "balanced"]
+    return (balanced.groupby(["mode", "direction", "com_y_m"])["com_x_m"].agg(["min", "max", "count"])
+            .rename(columns={"min": "x_min_m", "max": "x_max_m", "count": "balanced"}).reset_index())
+
+
 def most_binding(binding: pd.DataFrame, by: list[str]) -> pd.DataFrame:
     """Per group `by` of a binding_limits table: the limit that binds most at the most points (rank
     1), at how many of the balanced points, and its mean share there."""
@@ -203,23 +210,23 @@ def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float
     """The paper's BSB statements beside ours (compare.COLUMNS). Grid quantities agree within half
     a grid spacing; the double BSB 'reaches' a workspace limit when its last balanced grid point is
     within one spacing of it."""
-    from exobalance.core.compare import COLUMNS, _row
+    from exobalance.core.compare import COLUMNS, comparison_row
     ref = numbers.set_index("quantity")["value"]
     ours = summary.set_index(["mode", "quantity"])["value"]
     half = grid_spacing / 2
-    rows = [_row("bsb", f"single contact balanced X {side}", "m", ref[f"single_bsb_x_{side}"],
+    rows = [comparison_row("bsb", f"single contact balanced X {side}", "m", ref[f"single_bsb_x_{side}"],
                  ours[("single", f"balanced_x_{side}")], half, "grid points balanced in both directions")
             for side in ("min", "max")]
     for mode in ("single", "double"):
         for side in ("min", "max"):
-            rows.append(_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions", "N",
+            rows.append(comparison_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions", "N",
                              ref["weight"], ours[(mode, f"final_vertical_reaction_{side}")], 0.05))
     for side in ("min", "max"):
         gap = ours[("double", f"balanced_x_{side}")] - ours[("double", f"workspace_x_{side}")]
-        rows.append(_row("bsb", f"double contact BSB X {side} minus workspace X {side} (paper: reaches it)", "m",
+        rows.append(comparison_row("bsb", f"double contact BSB X {side} minus workspace X {side} (paper: reaches it)", "m",
                          0.0, gap, grid_spacing))
     outside = ours[("both", "double_outside_single_max")]
-    row = _row("bsb", "double contact BSB beyond the single contact BSB, largest (paper: inside, <= 0)", "m/s", 0.0,
+    row = comparison_row("bsb", "double contact BSB beyond the single contact BSB, largest (paper: inside, <= 0)", "m/s", 0.0,
                outside, 0.0)
     row["agrees"] = bool(outside <= 1e-6)
     rows.append(row)

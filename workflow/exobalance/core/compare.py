@@ -14,7 +14,7 @@ COM_ROUNDING_NOTE = ("beyond the output's print precision (0.005 cm) but within 
 COLUMNS = ["group", "quantity", "unit", "paper", "ours", "difference", "tolerance", "agrees", "note"]
 
 
-def _row(group, quantity, unit, paper, ours, tolerance, note=""):
+def comparison_row(group, quantity, unit, paper, ours, tolerance, note=""):
     diff = float(ours) - float(paper)
     return {"group": group, "quantity": quantity, "unit": unit, "paper": float(paper), "ours": float(ours),
             "difference": diff, "tolerance": tolerance, "agrees": bool(abs(diff) <= tolerance + 1e-12),
@@ -25,17 +25,17 @@ def model_rows(equivalent: pd.DataFrame, summary: pd.DataFrame, ref_equivalent: 
                numbers: pd.DataFrame) -> list[dict]:
     ref = numbers.set_index("quantity")["value"]
     ours = summary.set_index("quantity")["value"]
-    rows = [_row("model", "total mass", "kg", ref["total_mass"], ours["total_mass"], 0.05),
-            _row("model", "weight (= final vertical ground reaction at rest)", "N", ref["weight"],
+    rows = [comparison_row("model", "total mass", "kg", ref["total_mass"], ours["total_mass"], 0.05),
+            comparison_row("model", "weight (= final vertical ground reaction at rest)", "N", ref["weight"],
                  ours["weight"], 0.05)]
     eq = equivalent.set_index("link")
     for r in ref_equivalent.sort_values("link").itertuples():
         name = f"link {r.link} ({eq.loc[r.link, 'body_part']})"
-        rows.append(_row("Table 2", f"{name} mass m_i", "kg", r.mass_kg, eq.loc[r.link, "mass_kg"], 0.0005))
+        rows.append(comparison_row("Table 2", f"{name} mass m_i", "kg", r.mass_kg, eq.loc[r.link, "mass_kg"], 0.0005))
         for axis in ("x", "y"):
             paper, ours = getattr(r, f"com_{axis}_cm"), 100 * eq.loc[r.link, f"com_{axis}_m"]
             note = COM_ROUNDING_NOTE if abs(ours - paper) > 0.005 else ""
-            rows.append(_row("Table 2", f"{name} COM {axis}_i", "cm", paper, ours, 0.01, note))
+            rows.append(comparison_row("Table 2", f"{name} COM {axis}_i", "cm", paper, ours, 0.01, note))
     return rows
 
 
@@ -43,14 +43,14 @@ def bounds_rows(bounds: pd.DataFrame, ref_combined: pd.DataFrame, ref_dh: pd.Dat
     rows = []
     combined = bounds.drop_duplicates("anatomical_joint").set_index("anatomical_joint")
     for r in ref_combined.itertuples():
-        rows.append(_row("Table 3", f"combined {r.joint} min", "deg", r.min_deg,
+        rows.append(comparison_row("Table 3", f"combined {r.joint} min", "deg", r.min_deg,
                          combined.loc[r.joint, "anatomical_min_deg"], 0.0))
-        rows.append(_row("Table 3", f"combined {r.joint} max", "deg", r.max_deg,
+        rows.append(comparison_row("Table 3", f"combined {r.joint} max", "deg", r.max_deg,
                          combined.loc[r.joint, "anatomical_max_deg"], 0.0))
     b = bounds.set_index("dh_joint")
     for r in ref_dh.sort_values("dh_joint").itertuples():
-        rows.append(_row("Table 3", f"theta_{r.dh_joint} lower", "deg", r.lower_deg, b.loc[r.dh_joint, "lower_deg"], 0.0))
-        rows.append(_row("Table 3", f"theta_{r.dh_joint} upper", "deg", r.upper_deg, b.loc[r.dh_joint, "upper_deg"], 0.0))
+        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} lower", "deg", r.lower_deg, b.loc[r.dh_joint, "lower_deg"], 0.0))
+        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} upper", "deg", r.upper_deg, b.loc[r.dh_joint, "upper_deg"], 0.0))
     return rows
 
 
@@ -59,17 +59,17 @@ def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     f = fit.iloc[0]
     coeffs = [f[f"c{k}"] for k in range(4)]
     note = "fit to the shipped table sampled from the published polynomial (Figure 2 data unpublished)"
-    rows = [_row("actuator", f"gear ratio c{k}", ref.loc[f"gear_ratio_c{k}", "unit"],
+    rows = [comparison_row("actuator", f"gear ratio c{k}", ref.loc[f"gear_ratio_c{k}", "unit"],
                  ref.loc[f"gear_ratio_c{k}", "value"], coeffs[k], 0.005, note) for k in range(4)]
     value = ref["value"]
     rows += [
-        _row("actuator", "no-load speed omega_max", "rad/s", value["no_load_speed"], f["no_load_speed_radps"],
+        comparison_row("actuator", "no-load speed omega_max", "rad/s", value["no_load_speed"], f["no_load_speed_radps"],
              0.005, "3,340 rpm x 2 pi / 60"),
-        _row("actuator", "gear ratio minimum over the data range", "1", value["gear_ratio_min"], f["ratio_min"],
+        comparison_row("actuator", "gear ratio minimum over the data range", "1", value["gear_ratio_min"], f["ratio_min"],
              0.5, f"at theta_A = {f['ratio_min_at_rad']:.3f} rad"),
-        _row("actuator", "gear ratio maximum over the data range", "1", value["gear_ratio_max"], f["ratio_max"],
+        comparison_row("actuator", "gear ratio maximum over the data range", "1", value["gear_ratio_max"], f["ratio_max"],
              0.5, f"at theta_A = {f['ratio_max_at_rad']:.3f} rad"),
-        _row("actuator", f"gear ratio at mid-stroke ({f['mid_stroke_rad']:g} rad)", "1",
+        comparison_row("actuator", f"gear ratio at mid-stroke ({f['mid_stroke_rad']:g} rad)", "1",
              value["gear_ratio_mid_stroke"], f["ratio_mid_stroke"], 0.5, "the paper: ~46"),
     ]
     return rows
@@ -122,7 +122,7 @@ def workspace_rows(xranges: dict, numbers: pd.DataFrame) -> list[dict]:
             sensitivity = opt[~opt["grid_row"] | ((opt["y_m"] - y_row).abs() < 1e-9)]
             match = _height_matching(sensitivity, column, paper)
             note = f"ours equals the paper's at Y = {match:.3f} m" if match == match else ""
-            rows.append(_row("workspace", f"{mode} contact workspace X {side} at Y = {y_row:g} m", "m", paper,
+            rows.append(comparison_row("workspace", f"{mode} contact workspace X {side} at Y = {y_row:g} m", "m", paper,
                              at_row[column], 0.5 * 10 ** -decimals, note))
     return rows
 
@@ -130,9 +130,9 @@ def workspace_rows(xranges: dict, numbers: pd.DataFrame) -> list[dict]:
 def gait_rows(checks: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     ref = numbers.set_index("quantity")["value"]
     ours = checks.set_index("quantity")["value"]
-    return [_row("gait", "walking speed", "m/s", ref["walking_speed"], ours["walking_speed"], 0.005,
+    return [comparison_row("gait", "walking speed", "m/s", ref["walking_speed"], ours["walking_speed"], 0.005,
                  "generated gait: l_s / (transfer + swing)"),
-            _row("gait", "mean COM height over the step", "m", ref["mean_com_height"], ours["mean_com_height"], 0.005,
+            comparison_row("gait", "mean COM height over the step", "m", ref["mean_com_height"], ours["mean_com_height"], 0.005,
                  "generated gait: stance posture and trunk lean are assumptions (gait_waypoints.csv)")]
 
 
@@ -147,17 +147,17 @@ def actuator_design_rows(designs: pd.DataFrame, mass: pd.DataFrame, claims: pd.D
     over = (f"'over 150 Nm': {gen1['peak_output_torque_min_Nm']:.1f} Nm at {gen1['efficiency_min']:.1%} "
             f"efficiency, {gen1['peak_output_torque_max_Nm']:.1f} Nm at {gen1['efficiency_max']:.1%}")
     return [
-        _row("paper 002 actuators", "Generation Zero peak output torque", "Nm", ref["gen0_peak_torque"],
+        comparison_row("paper 002 actuators", "Generation Zero peak output torque", "Nm", ref["gen0_peak_torque"],
              gen0["peak_output_torque_max_Nm"], 0.5, spec),
-        _row("paper 002 actuators", "Generation One theoretical peak output torque (upper efficiency)", "Nm",
+        comparison_row("paper 002 actuators", "Generation One theoretical peak output torque (upper efficiency)", "Nm",
              ref["gen1_theoretical_peak_torque_min"], gen1["peak_output_torque_max_Nm"], 5.0, over),
-        _row("paper 002 actuators", "Generation One usable peak torque", "Nm", ref["gen1_peak_torque"],
+        comparison_row("paper 002 actuators", "Generation One usable peak torque", "Nm", ref["gen1_peak_torque"],
              gen1["usable_peak_torque_Nm"], 0.5, "the stated structural / driver limit, below the theoretical peak"),
-        _row("paper 002 actuators", "Generation One continuous torque", "Nm", ref["gen1_continuous_torque"],
+        comparison_row("paper 002 actuators", "Generation One continuous torque", "Nm", ref["gen1_continuous_torque"],
              gen1["continuous_torque_Nm"], 0.5, "stated (input); thermal limit, not derivable from the specs"),
-        _row("paper 002 actuators", "Generation Two reflected inertia / Generation One", "1",
+        comparison_row("paper 002 actuators", "Generation Two reflected inertia / Generation One", "1",
              ref["gen2_reflected_inertia_ratio"], gen2["reflected_inertia_vs_gen1"], 0.05,
              f"({gen2['transmission_ratio']:g} / {gen1['transmission_ratio']:g})^2, same rotor inertia assumed"),
-        _row("paper 002 actuators", "Table 1 exoskeleton total mass", "kg", ref["exoskeleton_total_mass"], total,
+        comparison_row("paper 002 actuators", "Table 1 exoskeleton total mass", "kg", ref["exoskeleton_total_mass"], total,
              0.005, "sum of the five components"),
     ]

@@ -7,7 +7,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from exobalance.bsb.starts import Start  # noqa: E402
 
 
 def actuator_limits(lla, angles, data_angles=None, data_ratios=None) -> plt.Figure:
@@ -174,11 +173,12 @@ def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | 
 LINE_STYLES = ("-", "--", "-.", ":")
 
 
-def study_boundaries(envelope, title: str) -> plt.Figure:
+def study_boundaries(envelope, title: str, stored_start: str) -> plt.Figure:
     """A study's BSBs (stage study_compare): per contact mode and row, each variant's forward and
     backward boundary over COM X (balanced points only), one colour and line style per variant (or,
     when the study has one variant and several rows, the rows' slices coloured by height); hollow
-    markers: a value that is the tighter variant's solution as stored (the curves coincide there)."""
+    markers: a value that is the tighter variant's solution as stored, best start `stored_start` (the
+    curves coincide there)."""
     modes = list(dict.fromkeys(envelope["mode"]))
     fig, axes = plt.subplots(1, len(modes), figsize=(6.5 * len(modes), 6.0), sharey=True, squeeze=False)
     rows = sorted(set(envelope["com_y_m"]))
@@ -199,11 +199,11 @@ def study_boundaries(envelope, title: str) -> plt.Figure:
                 ok = part[(part["direction"] == direction) & (part["status"] == "balanced")].sort_values("com_x_m")
                 ax.plot(ok["com_x_m"], ok["v_extreme_mps"], ls=style, lw=1, color=color,
                         label=name if direction == "forward" else None)
-                stored = ok["best_start"] == Start.TIGHTER_AS_STORED
+                stored = ok["best_start"] == stored_start
                 for points, face in ((ok[~stored], color), (ok[stored], "none")):
                     ax.plot(points["com_x_m"], points["v_extreme_mps"], marker, ls="none", ms=4, color=color,
                             markerfacecolor=face)
-        if envelope.loc[envelope["mode"] == mode, "best_start"].eq(Start.TIGHTER_AS_STORED).any():
+        if envelope.loc[envelope["mode"] == mode, "best_start"].eq(stored_start).any():
             ax.plot([], [], "o", color="0.4", markerfacecolor="none", label="the tighter variant's solution as stored")
         _state_axes(ax, f"{BSB_STYLES[mode][1]}: {title}")
     axes[0][0].set_ylabel("COM X velocity (m/s)")

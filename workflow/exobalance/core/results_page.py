@@ -6,8 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from exobalance.bsb.summary import most_binding
-
 OUTCOMES = ("balanced", "no_balanced_state", "solver_failure")
 
 
@@ -74,7 +72,8 @@ def gait_checks(table: pd.DataFrame) -> pd.DataFrame:
 
 def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
     """texts: the stages' paper-versus-ours Markdown (compare, bsb, shaping); tables: the BSB summary,
-    the gait against the BSBs, the binding limits, the convergence study, the gait checks."""
+    the gait against the BSBs, the limit that binds most per mode and direction (bsb.summary.most_binding),
+    the convergence study, the gait checks."""
     sections = [
         "# Results\n\nWritten by the pipeline (stage `results_page`) from its own tables; every number here "
         "is in a Parquet file under `results/`. \"agrees\" means within the precision the paper prints the "
@@ -89,7 +88,7 @@ def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
         "Which limit holds the boundary (`results/bsb/binding_limits.parquet`, "
         "`results/figures/bsb_binding_limits.png`): at each balanced point the limit with the largest "
         "|d v_extreme / d ln(limit)|; per mode and direction the one that is so at the most points, and its "
-        "mean share of the point's total:\n\n" + markdown_table(most_binding(tables["binding"], ["mode", "direction"])),
+        "mean share of the point's total:\n\n" + markdown_table(tables["most_binding"]),
         "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and the "
         "change of d x v_extreme against the mode's reported mesh (d = +1 forward, -1 backward: negative where "
         "the boundary is smaller).\n\n" + markdown_table(convergence(tables["convergence"])),

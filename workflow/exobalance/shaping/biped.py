@@ -92,7 +92,8 @@ class Impedance:
         return -self.stiffness * (q[3:] - self.equilibrium) - self.damping * qd[3:]
 
 
-def _e(angle):
+def unit_vector(angle):
+    """e(angle) = (-sin angle, cos angle): the direction of a segment at `angle` from the vertical."""
     return ca.vertcat(-ca.sin(angle), ca.cos(angle))
 
 
@@ -125,22 +126,22 @@ class Biped:
         p = self.params
         foot, shank, thigh, swing_thigh, swing_shank, swing_foot = absolute_angles(q)
         root = q[0:2]
-        toe_offset = p.foot_length * _e(foot + np.pi / 2)
+        toe_offset = p.foot_length * unit_vector(foot + np.pi / 2)
         heel = root if chart == "heel" else root - toe_offset
-        ankle = heel + p.heel_length * _e(foot)
-        knee = ankle + p.shank_length * _e(shank)
-        hip = knee + p.thigh_length * _e(thigh)
-        swing_knee = hip + p.thigh_length * _e(swing_thigh)
-        swing_ankle = swing_knee + p.shank_length * _e(swing_shank)
-        swing_heel = swing_ankle + p.heel_length * _e(swing_foot)
+        ankle = heel + p.heel_length * unit_vector(foot)
+        knee = ankle + p.shank_length * unit_vector(shank)
+        hip = knee + p.thigh_length * unit_vector(thigh)
+        swing_knee = hip + p.thigh_length * unit_vector(swing_thigh)
+        swing_ankle = swing_knee + p.shank_length * unit_vector(swing_shank)
+        swing_heel = swing_ankle + p.heel_length * unit_vector(swing_foot)
         return {
             "heel": heel, "toe": heel + toe_offset, "ankle": ankle, "knee": knee, "hip": hip,
             "swing_knee": swing_knee, "swing_ankle": swing_ankle, "swing_heel": swing_heel,
-            "swing_toe": swing_heel + p.foot_length * _e(swing_foot - np.pi / 2),
-            "foot_com": heel + 0.5 * p.heel_length * _e(foot),
+            "swing_toe": swing_heel + p.foot_length * unit_vector(swing_foot - np.pi / 2),
+            "foot_com": heel + 0.5 * p.heel_length * unit_vector(foot),
             "shank_com": 0.5 * (ankle + knee), "thigh_com": 0.5 * (knee + hip),
             "swing_thigh_com": 0.5 * (hip + swing_knee), "swing_shank_com": 0.5 * (swing_knee + swing_ankle),
-            "swing_foot_com": swing_ankle + 0.5 * p.heel_length * _e(swing_foot),
+            "swing_foot_com": swing_ankle + 0.5 * p.heel_length * unit_vector(swing_foot),
         }
 
     def _masses(self):

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
-from exobalance.shaping.biped import _e
+from exobalance.shaping.biped import unit_vector
 
 
 @dataclass(frozen=True)
@@ -45,10 +45,10 @@ class LegModel:
         q = ca.SX.sym("q_st", 5)
         foot, shank = q[2], q[2] + q[3]
         thigh = shank + q[4]
-        ankle = q[0:2] + self.heel_length * _e(foot)
-        knee = ankle + self.shank_length * _e(shank)
-        hip = knee + self.thigh_length * _e(thigh)
-        masses = [(self.foot_mass, q[0:2] + 0.5 * self.heel_length * _e(foot)),
+        ankle = q[0:2] + self.heel_length * unit_vector(foot)
+        knee = ankle + self.shank_length * unit_vector(shank)
+        hip = knee + self.thigh_length * unit_vector(thigh)
+        masses = [(self.foot_mass, q[0:2] + 0.5 * self.heel_length * unit_vector(foot)),
                   (self.shank_mass, 0.5 * (ankle + knee)), (self.thigh_mass, 0.5 * (knee + hip)),
                   (self.upper_body_mass, hip)]
         return ca.Function("N_st", [q], [ca.gradient(self._potential(masses), q)])
@@ -59,10 +59,10 @@ class LegModel:
         thigh = q[2]
         shank = thigh + q[3]
         foot = shank + q[4]  # ankle -> heel
-        knee = q[0:2] + self.thigh_length * _e(thigh)
-        ankle = knee + self.shank_length * _e(shank)
+        knee = q[0:2] + self.thigh_length * unit_vector(thigh)
+        ankle = knee + self.shank_length * unit_vector(shank)
         masses = [(self.thigh_mass, 0.5 * (q[0:2] + knee)), (self.shank_mass, 0.5 * (knee + ankle)),
-                  (self.foot_mass, ankle + 0.5 * self.heel_length * _e(foot))]
+                  (self.foot_mass, ankle + 0.5 * self.heel_length * unit_vector(foot))]
         return ca.Function("N_sw", [q], [ca.gradient(self._potential(masses), q)])
 
     def _potential(self, masses):
