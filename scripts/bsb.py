@@ -10,8 +10,10 @@ def main(smk):
     tables = stage.load_inputs(smk)
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
+    grid = pd.read_parquet(smk.input.grid)
+    bsb.check_window(grid, config["bsb"], mode, logging.warning)
+    points, reach = bsb.grid_points(grid, config["bsb"])
     problem = setup.problem(mode, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]))
-    points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # one continuation sweep per grid row
         row = points[:, 1] == y

@@ -10,10 +10,12 @@ def main(smk):
     tables = stage.load_inputs(smk)
     config = smk.params.setup
     study = config["bsb"]["convergence"]
-    point = study["points"][int(smk.wildcards.point)]
+    index = int(smk.wildcards.point)
+    point = study["points"][index]
     mode = point["mode"]
-    setup = bsb.Setup.from_config(tables, config)
     grids = {mode: bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"], stride=1)}
+    bsb_convergence.study_point_index(grids[mode][0], point, f"config bsb.convergence.points[{index}]")
+    setup = bsb.Setup.from_config(tables, config)
     meshes = {mode: [bsb.Mesh.from_config(m)
                      for m in study["meshes"] if mode in m.get("modes", ["single", "double"])]}
     reported = {mode: bsb.Mesh.from_config(config["bsb"]["refine"][mode])}

@@ -1,4 +1,6 @@
 """Stage workspace: the COM workspace of one contact mode, sampled and optimized, and its grid."""
+import logging
+
 import numpy as np
 from exobalance.core import stage
 from exobalance.mina import chain, model, workspace
@@ -20,6 +22,8 @@ def main(smk):
                                  near_bsb_rows)
     grid = workspace.grid(planar, contact, xranges, Q, coms, p.grid_spacing_m, p.bsb_rows_m, p.bsb_all_rows,
                           p.starts)
+    if not p.bsb_all_rows:
+        workspace.check_bsb_rows(grid, p.bsb_rows_m, smk.wildcards.mode, logging.warning)
     stage.write_outputs(smk, tables={"cloud": cloud, "xrange": xranges,
                                      "boundary": workspace.boundary(coms, p.boundary_bin_m), "grid": grid})
 

@@ -116,3 +116,41 @@ def test_the_ci_workflow_is_a_valid_github_actions_workflow():
     steps = yaml.safe_load(workflow.read_text())["jobs"]["test"]["steps"]
     assert any("make test" in step.get("run", "") for step in steps)
     assert any(step.get("with", {}).get("python-version") == "3.11" for step in steps)
+
+
+def _config_with(**changes) -> dict:
+    """The paper config with (section, key) = value changes, e.g. bsb__x_window_m=[1, 0]."""
+    config = copy.deepcopy(CONFIG)
+    for name, value in changes.items():
+        section, key = name.split("__")
+        config[section][key] = value
+    return config
+
+
+def test_the_paper_and_smoke_configs_keep_the_rules_the_schema_cannot_state():
+    from exobalance.core import config_checks
+    smoke = yaml.safe_load((REPO / "config" / "smoke.yaml").read_text())
+    config_checks.check(CONFIG)
+    config_checks.check({**CONFIG, **{k: {**CONFIG[k], **v} for k, v in smoke.items() if k in ("workspace", "bsb")}})
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"bsb__x_window_m": [0.3, -0.3]}, r"bsb.x_window_m = \[0.3, -0.3\]: the window \[min, max\] needs min < max"),
+    ({"bsb__x_window_m": [0.1, 0.1]}, r"needs min < max"),
+    ({"workspace__bsb_rows_m": [1.0, 1.01]}, r"workspace.bsb_rows_m\[1\] = 1.01: a BSB row is a grid row, a multiple "
+                                              r"of workspace.grid_spacing_m = 0.02 m \(the nearest: 1\)"),
+    ({"workspace__grid_spacing_m": 0.03}, r"bsb.convergence.points\[0\].com_x_m = 0.14: a study point is a grid point"),
+])
+def test_a_config_breaking_a_rule_is_refused_naming_the_key_value_and_rule(changes, message):
+    from exobalance.core import config_checks
+    config = _config_with(**changes)
+    if "workspace__grid_spacing_m" in changes:
+        config["workspace"]["bsb_rows_m"] = [0.99]  # on the new spacing: the study points are checked next
+    with pytest.raises(config_checks.ConfigError, match=message):
+        config_checks.check(config)
+
+
+def test_an_empty_row_list_is_refused_by_the_schema():
+    config = _config_with(workspace__bsb_rows_m=[])
+    with pytest.raises(Exception, match=r"\[\] should be non-empty"):
+        validate(config, str(REPO / "workflow" / "schemas" / "config.schema.yaml"))

@@ -328,26 +328,102 @@ def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
                                                            "all"} | BSB
 
 
-def test_a_bad_table_stops_before_any_job(smoke_run, tmp_path):
+def _bad_links(tmp_path: Path) -> str:
+    """tables.links with a negative robot mass in row 4."""
     bad = tmp_path / "links.csv"
-    text = (smoke_run / "config/tables/mina_v2/table2_links.csv").read_text()
+    text = (REPO / "config/tables/mina_v2/table2_links.csv").read_text()
     bad.write_text(text.replace("4,upper_body,0.001,2.953,11.2,57.177", "4,upper_body,0.001,-2.953,11.2,57.177"))
-    override = config_file(tmp_path, f"tables:\n  links: {bad}\n")
-    done = snakemake(smoke_run, "--forceall", configs=[override], check=False)
-    assert done.returncode != 0
-    message = done.stdout + done.stderr
-    assert f"{bad}: data row 4 (link=4): column 'robot_mass_kg' = '-2.953' must be a finite number >= 0" in message
-    assert "rule model" not in message and "localrule" not in message
+    return f"tables:\n  links: {bad}\n"
 
 
-def test_a_bad_config_value_stops_before_any_job(smoke_run, tmp_path):
-    override = config_file(tmp_path, "physics:\n  gravity_mps2: -1.0\n")
-    done = snakemake(smoke_run, "--forceall", configs=[override], check=False)
-    message = done.stdout + done.stderr
+def _links_without_a_column(tmp_path: Path) -> str:
+    """tables.joint_ranges without its robot_max_deg column."""
+    bad = tmp_path / "joint_ranges.csv"
+    lines = (REPO / "config/tables/mina_v2/table3_joint_ranges.csv").read_text().splitlines()
+    header = next(k for k, line in enumerate(lines) if not line.startswith("#"))
+    column = lines[header].split(",").index("robot_max_deg")
+    bad.write_text("\n".join(line if line.startswith("#") else ",".join(c for k, c in enumerate(line.split(","))
+                                                                          if k != column) for line in lines) + "\n")
+    return f"tables:\n  joint_ranges: {bad}\n"
+
+
+def _study_point(com_x_m: float, mode: str = "single") -> str:
+    return f"bsb:\n  convergence:\n    points:\n    - {{mode: {mode}, com_x_m: {com_x_m}, direction: forward}}\n"
+
+
+BAD_INPUTS = {  # case: (override text, or a function of tmp_path giving it; the message; the rule that stops, None: no job runs)
+    "a misspelt key": ("bsb:\n  friction: 0.5\n", "Additional properties are not allowed ('friction' was unexpected)", None),
+    "an out-of-range value": ("physics:\n  gravity_mps2: -1.0\n",
+                              "-1.0 is less than or equal to the minimum of 0", None),
+    "a wrong table value": (_bad_links, "links.csv: data row 4 (link=4): column 'robot_mass_kg' = '-2.953' must "
+                                        "be a finite number >= 0", None),
+    "a missing table column": (_links_without_a_column, "missing column", None),
+    "a missing HSL library": ("bsb:\n  linear_solver: ma57\n  hsllib: /no/such/libhsl.so\n",
+                              "config bsb.linear_solver / bsb.hsllib: linear solver ma57 needs the HSL library", None),
+    "an empty row list": ("workspace:\n  bsb_rows_m: []\n", "[] should be non-empty", None),
+    "a row off the grid": ("workspace:\n  bsb_rows_m: [1.01]\n", "config workspace.bsb_rows_m[0] = 1.01: a BSB row is "
+                           "a grid row, a multiple of workspace.grid_spacing_m = 0.05 m (the nearest: 1)", None),
+    "a reversed window": ("bsb:\n  x_window_m: [0.3, -0.3]\n",
+                          "config bsb.x_window_m = [0.3, -0.3]: the window [min, max] needs min < max", None),
+    "a study point off the grid": (_study_point(0.137), "config bsb.convergence.points[0].com_x_m = 0.137: a study "
+                                   "point is a grid point of the first BSB row", None),
+    "a study point's unknown mode": (_study_point(0.0, "triple"), "'triple' is not one of ['single', 'double']", None),
+    "a row above every workspace": ("workspace:\n  bsb_rows_m: [2.5]\n", "config workspace.bsb_rows_m: no grid point "
+                                    "of any contact mode on the row Y = 2.5 m", "workspace"),
+    "a window without points": ("bsb:\n  x_window_m: [5.0, 6.0]\n",
+                                "config bsb.x_window_m = [5, 6] holds no grid point of any contact mode", "bsb"),
+    "a study point outside the window": (_study_point(0.25), "config bsb.convergence.points[0]: com_x_m = 0.25 is no "
+                                         "single contact grid point of the first BSB row", "bsb_convergence_point"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_INPUTS)
+def test_bad_input_stops_with_its_message_and_leaves_no_partial_output(smoke_run, tmp_path, case):
+    """Each bad input stops the run with a message naming the key or file and the rule: before any
+    job where the config alone decides it, else at the first stage that has the workspace grid
+    (its log holds the message); either way every manifest's files are intact afterwards."""
+    text, message, stage = BAD_INPUTS[case]
+    override = config_file(tmp_path, text(tmp_path) if callable(text) else text)
+    workdir = smoke_run if stage is None else _copy_of_run(smoke_run, tmp_path / "run")
+    before = _files(workdir / "results")
+    done = snakemake(workdir, configs=[override], check=False)
+    said = done.stdout + done.stderr
     assert done.returncode != 0
-    assert "-1.0 is less than or equal to the minimum of 0" in message
-    assert "['physics']['gravity_mps2']" in message
-    assert "localrule" not in message
+    if stage is None:
+        assert "localrule" not in said and not re.search(r"^rule \w+:", said, re.M)
+        assert _files(workdir / "results") == before  # nothing written, nothing removed
+    else:
+        assert set(re.findall(r"^Error in rule (\w+):", said, re.M)) == {stage}
+        said += "".join(log.read_text() for log in (workdir / "logs").glob(f"{stage}*.log"))
+        assert "0 problem(s)" in snakemake(workdir, "verify").stderr
+    assert message in said
+
+
+def _files(folder: Path) -> dict[str, tuple[int, int]]:
+    """Every file under `folder`: (size, modification time in ns) by path."""
+    return {str(p): (p.stat().st_size, p.stat().st_mtime_ns) for p in folder.rglob("*") if p.is_file()}
+
+
+def test_a_window_without_double_contact_points_runs_to_the_end_with_that_modes_tables_empty(smoke_run, tmp_path):
+    """A BSB window beside the double contact workspace but inside the single contact one (as a
+    study's high row): double contact's BSB tables are empty, its sweeps say so in their logs, every
+    stage after them completes, and the run verifies."""
+    workdir = _copy_of_run(smoke_run, tmp_path / "run")
+    override = "bsb:\n  x_window_m: [0.1, 0.2]\n" + _study_point(0.1).removeprefix("bsb:\n")
+    snakemake(workdir, configs=[config_file(tmp_path, override)])
+    single, double = (pd.read_parquet(workdir / f"results/bsb/{mode}.parquet") for mode in ("single", "double"))
+    assert len(double) == 0 and sorted(set(single["com_x_m"].round(9))) == [0.1, 0.15, 0.2]
+    assert (single["status"] == "balanced").any()
+    for direction in ("forward", "backward"):
+        assert "holds no double contact grid point on the row Y = 1 m" in (
+            workdir / f"logs/bsb_double_{direction}.log").read_text()
+    assert "0 problem(s)" in snakemake(workdir, "verify").stderr
+
+
+def _copy_of_run(workdir: Path, dest: Path) -> Path:
+    """A copy of a finished run (results, logs, Snakemake's records), for a run that may change them."""
+    shutil.copytree(workdir, dest, symlinks=True, ignore=shutil.ignore_patterns("lock"))
+    return dest
 
 
 def test_a_missing_compiler_stops_before_any_job(smoke_run, tmp_path):

@@ -1,5 +1,5 @@
 # Checks that run before any job: the config against its schema, every table against its spec; and,
-# once the run has jobs to do, everything it compiles (a missing C compiler stops it there).
+# once the run's jobs are known, everything they compile (a missing C compiler stops it there).
 import mimetypes
 import time
 
@@ -9,7 +9,7 @@ from snakemake.utils import validate
 
 from exobalance import prebuild
 from exobalance.bsb.linear_solver import LinearSolver
-from exobalance.core import codegen, provenance
+from exobalance.core import codegen, config_checks, provenance
 from exobalance.core.tables import TableError, load_all
 from exobalance.mina.actuator import joint_actuator
 
@@ -23,6 +23,10 @@ for old_key, new_key in MOVED_KEYS.items():
                             f"{{horizon_s, intervals, points_per_interval, grading}} (set {new_key})")
 
 validate(config, "../schemas/config.schema.yaml")
+try:
+    config_checks.check(config)
+except config_checks.ConfigError as err:
+    raise WorkflowError(f"config {err}") from None
 
 try:  # an HSL solver needs its library: say so now, not in the first BSB job
     LinearSolver.from_config(config["bsb"])
@@ -43,11 +47,14 @@ except ValueError as err:
 
 onstart:
     started = time.perf_counter()
+    jobs = [{"rule": job.rule.name, "params": dict(job.params.items()), "input": dict(job.input.items()),
+             "wildcards": dict(job.wildcards.items())} for job in workflow.dag.needrun_jobs()]
     try:
-        prebuild.compile_run(TABLES, config)
+        built = prebuild.compile_jobs(jobs)
     except (codegen.CompilerError, codegen.CacheError) as err:
         raise WorkflowError(f"before any job: {err}") from None
-    logger.info(f"compiled code ready in {codegen.cache_dir()} ({time.perf_counter() - started:.1f} s)")
+    logger.info(f"compiled code ready in {codegen.cache_dir()} ({time.perf_counter() - started:.1f} s): "
+                + (", ".join(built) or "the compiler probe"))
 
 
 mimetypes.add_type("application/vnd.apache.parquet", ".parquet")  # for `snakemake --report`

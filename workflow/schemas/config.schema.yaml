@@ -215,7 +215,9 @@ properties:
         type: array
         items:
           type: number
-        description: 'Grid rows Y whose points the BSB stage uses (paper: the row Y = 1.00 m).'
+        minItems: 1
+        description: 'Grid rows Y whose points the BSB stage uses (paper: the row Y = 1.00 m); each a multiple of
+          grid_spacing_m, and each must hold points of the single contact workspace.'
         unit: m
         default:
         - 1.0
@@ -431,7 +433,7 @@ properties:
         type: string
         enum: [condensed, mumps, ma27, ma57, ma77, ma86, ma97]
         description: 'IPOPT''s linear solver for the BSB NLPs: condensed (the project''s condensed KKT solver,
-          docs/method.md), mumps (IPOPT''s own; the benchmark''s baseline), or an HSL solver from the library
+          docs/bsb.md), mumps (IPOPT''s own; the benchmark''s baseline), or an HSL solver from the library
           bsb.hsllib (HSL is licensed: not installed by the project).'
         unit: '-'
         default: condensed
@@ -519,7 +521,8 @@ properties:
           type: number
         minItems: 2
         maxItems: 2
-        description: Only grid points with COM X in [min, max] are solved (the smoke run solves a few).
+        description: Only grid points with COM X in [min, max] are solved (the smoke run solves a few); min < max,
+          and every BSB row must hold single contact points inside it.
         unit: m
         default:
         - -10.0
@@ -621,8 +624,9 @@ properties:
         properties:
           points:
             type: array
-            description: 'Study points: mode (single|double), COM X (m; the nearest grid point of the first BSB row
-              is used) and direction (forward|backward).'
+            description: 'Study points: mode (single|double), COM X (m; a grid point of the first BSB row, so a
+              multiple of workspace.grid_spacing_m, inside bsb.x_window_m and the mode''s workspace) and direction
+              (forward|backward).'
             unit: '-'
             items:
               type: object

@@ -20,7 +20,7 @@ from exobalance.bsb.problem import DIRECTIONS, BSBProblem, ContactLimits, Margin
 from exobalance.bsb.results import (RESULT_COLUMNS, SWEEP_COLUMNS, first_step_results, first_step_table, project,
                                     refined_rows, refined_trajectories, result_rows, stored_final_configuration,
                                     stored_solution, trajectory_rows)
-from exobalance.bsb.setup import RefineNLPs, Setup, grid_points, near_start_options, refine_problems
+from exobalance.bsb.setup import RefineNLPs, Setup, check_window, grid_points, near_start_options, refine_problems
 from exobalance.bsb.solve import better_result, guarded_solve, solve_point
 from exobalance.bsb.starts import Start
 from exobalance.bsb.starts import table as start_table
@@ -30,5 +30,5 @@ __all__ = ["Mesh", "below_chord", "continue_row", "from_tighter", "part_indices"
            "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "RESULT_COLUMNS", "SWEEP_COLUMNS",
            "first_step_results", "first_step_table", "project", "refined_rows", "refined_trajectories",
            "result_rows", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",
-           "Setup", "grid_points", "near_start_options", "refine_problems", "better_result", "guarded_solve",
+           "Setup", "check_window", "grid_points", "near_start_options", "refine_problems", "better_result", "guarded_solve",
            "hard_time_limit", "solve_point", "Start", "start_table"]

@@ -62,11 +62,28 @@ def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[di
     return table, pd.concat(start_tables, ignore_index=True)
 
 
+def study_point_index(com: np.ndarray, spec: dict, key: str = "bsb.convergence.points") -> int:
+    """The index in `com` (the mode's grid points inside bsb.x_window_m, by row then X) of the study
+    point `spec`: the grid point at its COM X on the first BSB row. A ValueError naming `key` if
+    there is none (outside the window or the mode's workspace), before any NLP is built."""
+    rows = np.unique(com[:, 1])
+    if len(rows) == 0:
+        raise ValueError(f"{key}: {spec['mode']} contact has no grid point on the BSB rows inside bsb.x_window_m, "
+                         "so no study point there")
+    on_row = np.flatnonzero(np.isclose(com[:, 1], rows[0], atol=1e-9))
+    at = on_row[np.isclose(com[on_row, 0], spec["com_x_m"], atol=1e-9)]
+    if len(at) == 0:
+        raise ValueError(f"{key}: com_x_m = {spec['com_x_m']:g} is no {spec['mode']} contact grid point of the first "
+                         f"BSB row Y = {rows[0]:g} m inside bsb.x_window_m: those span X = {com[on_row, 0].min():g} "
+                         f"to {com[on_row, 0].max():g} m")
+    return int(at[0])
+
+
 def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> tuple[dict, dict]:
     """One study point on one mesh, from the static start, the previous mesh's and the pipeline's
     solutions: its row of the study's table, and its solve_point result."""
     com, reach = grid
-    i = int(np.argmin(np.abs(com[:, 0] - spec["com_x_m"])))
+    i = study_point_index(com, spec)
     direction = DIRECTIONS[spec["direction"]]
     starts, stored = [], []
     if k in previous and previous[k][1] is not None:

@@ -88,10 +88,16 @@ def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, r
     return table
 
 
+def float_keys(table: pd.DataFrame) -> pd.DataFrame:
+    """`table` with its COM point columns as floats, to merge on: a table written without rows has
+    columns of no type."""
+    return table.astype({"com_x_m": float, "com_y_m": float})
+
+
 def sweep_at(points: np.ndarray, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     """The sweep's rows at `points`, in their order; an error if one is missing."""
     key = ["com_x_m", "com_y_m"]
-    sweep = pd.DataFrame(points, columns=key).merge(sweep_rows, on=key, how="left", validate="one_to_one")
+    sweep = pd.DataFrame(points, columns=key).merge(float_keys(sweep_rows), on=key, how="left", validate="one_to_one")
     if sweep["status"].isna().any():
         missing = sweep.loc[sweep["status"].isna(), key].to_numpy().tolist()
         raise ValueError(f"the sweep's results lack the points {missing} (run stage bsb again)")
@@ -135,7 +141,7 @@ def first_step_results(table: pd.DataFrame, start_table: pd.DataFrame, points: n
     key = ["com_x_m", "com_y_m"]
     if table.duplicated(key).any():
         raise ValueError(f"points refined twice: {table.loc[table.duplicated(key), key].to_numpy().tolist()}")
-    at = pd.DataFrame(points, columns=key).reset_index().merge(table, on=key, how="inner")
+    at = pd.DataFrame(points, columns=key).reset_index().merge(float_keys(table), on=key, how="inner")
     if len(at) < len(table):
         raise ValueError("refined points that are not grid points of this stage (run stage bsb_refine_points again)")
     results: list[dict | None] = [None] * len(points)

@@ -70,13 +70,37 @@ def grid_points(grid: pd.DataFrame, bsb: dict, stride: int | None = None) -> tup
     rows: the grid's BSB rows (workspace.bsb_rows_m), or a study's rows (bsb.rows_m, set by
     bsb.study.study_setup)."""
     stride = stride or bsb["grid_stride"]
+    sel = row_points(grid, bsb)
+    sel = sel[sel["com_x_m"].between(*bsb["x_window_m"])].sort_values(["com_y_m", "com_x_m"])
+    sel = sel[sel.groupby("com_y_m").cumcount() % stride == 0]
+    return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+
+
+def row_points(grid: pd.DataFrame, bsb: dict) -> pd.DataFrame:
+    """The workspace grid's points (in_workspace) on the BSB rows: the grid's (workspace.bsb_rows_m)
+    or a study's (bsb.rows_m)."""
     rows = bsb.get("rows_m")
     in_rows = (np.isclose(grid["com_y_m"].to_numpy()[:, None], rows, atol=1e-9).any(axis=1) if rows
                else grid["bsb"].to_numpy(bool))
-    sel = grid[in_rows & grid["in_workspace"] & grid["com_x_m"].between(*bsb["x_window_m"])]
-    sel = sel.sort_values(["com_y_m", "com_x_m"])
-    sel = sel[sel.groupby("com_y_m").cumcount() % stride == 0]
-    return sel[["com_x_m", "com_y_m"]].to_numpy(), sel[[f"theta_{k}_rad" for k in range(2, 8)]].to_numpy()
+    return grid[in_rows & grid["in_workspace"].to_numpy(bool)]
+
+
+def check_window(grid: pd.DataFrame, bsb: dict, mode: str, log) -> None:
+    """Before any NLP is built: every BSB row of this mode's workspace holds grid points inside
+    bsb.x_window_m. A single contact row without stops the run (ValueError naming the key and the
+    row's X span: the double contact workspace lies inside the single contact one, so no mode has a
+    point there); a double contact one is legitimate (that workspace is the narrower), so it is
+    logged and the mode's tables have no points there."""
+    low, high = bsb["x_window_m"]
+    for y, row in row_points(grid, bsb).groupby("com_y_m"):
+        if row["com_x_m"].between(low, high).any():
+            continue
+        where = f"on the row Y = {y:g} m (the {mode} contact workspace's grid points there span X = " \
+                f"{row['com_x_m'].min():g} to {row['com_x_m'].max():g} m)"
+        if mode == "single":
+            raise ValueError(f"config bsb.x_window_m = [{low:g}, {high:g}] holds no grid point of any contact mode "
+                             f"{where}")
+        log(f"bsb.x_window_m = [{low:g}, {high:g}] holds no {mode} contact grid point {where}: its tables have none")
 
 
 def near_start_options(bsb: dict, limits: dict) -> dict:

@@ -16,7 +16,7 @@ def envelope(results: pd.DataFrame, y: float, level: str = "") -> pd.DataFrame:
     wide = row.pivot_table(index="com_x_m", columns="direction", values=f"{level}v_extreme_mps", aggfunc="first",
                            dropna=False)
     status = row.pivot_table(index="com_x_m", columns="direction", values=f"{level}status", aggfunc="first")
-    out = pd.DataFrame({"com_x_m": wide.index.to_numpy()})
+    out = pd.DataFrame({"com_x_m": wide.index.to_numpy(float)})  # float: an empty table's index has no type
     for direction in ("forward", "backward"):
         out[f"v_{direction}_mps"] = wide[direction].to_numpy() if direction in wide else np.nan
         out[f"{direction}_status"] = status[direction].to_numpy() if direction in status else "not_solved"
@@ -252,4 +252,5 @@ def binding_limits(results: pd.DataFrame) -> pd.DataFrame:
     long["rank"] = size.groupby([long[k] for k in keys]).rank(ascending=False, method="first").astype(int)
     total = size.groupby([long[k] for k in keys]).transform("sum")
     long["share"] = np.where(total > 0, size / total, np.nan)
-    return long.sort_values([*keys, "rank"]).reset_index(drop=True)
+    numbers = ["com_x_m", "com_y_m", "v_extreme_mps", "dv_dln_limit_mps", "share"]  # typed even without rows
+    return long.astype(dict.fromkeys(numbers, float)).sort_values([*keys, "rank"]).reset_index(drop=True)

@@ -216,6 +216,12 @@ def binding_limits(table, title: str = "which limit holds the boundary") -> plt.
     |d v_extreme / d ln(limit)| at every balanced point (stage bsb_summary's binding_limits table),
     as stacked bars; the limits that never reach 5 % of a point's total are summed as "other"."""
     modes = [m for m in ("single", "double") if m in set(table["mode"])]
+    if not modes:  # no balanced point in any mode
+        fig, ax = plt.subplots(figsize=(13, 3.8))
+        ax.text(0.5, 0.5, "no balanced point: no limit holds a boundary", ha="center", va="center")
+        ax.set_axis_off()
+        fig.suptitle(title)
+        return fig
     fig, axes = plt.subplots(len(modes), 2, figsize=(13, 3.8 * len(modes)), sharey=True, squeeze=False)
     shown = sorted(set(table.loc[table["share"] >= 0.05, "limit"]))
     colors = dict(zip(shown, plt.get_cmap("tab20").colors))

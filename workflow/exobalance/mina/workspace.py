@@ -301,3 +301,23 @@ def grid(chain: PlanarChain, contact: ContactKinematics, xranges: pd.DataFrame, 
                          "bsb": all_rows or any(abs(r.y_m - y) < 1e-9 for y in bsb_rows),
                          **{f"theta_{k + 2}_rad": (np.nan if q is None else q[k]) for k in range(6)}})
     return pd.DataFrame(rows)
+
+
+def check_bsb_rows(grid: pd.DataFrame, rows, mode: str, log) -> None:
+    """Every BSB row (workspace.bsb_rows_m) holds grid points of this mode's workspace. A single
+    contact row without stops the run (ValueError naming the key and the grid's Y span: the double
+    contact workspace lies inside the single contact one, so no mode has a point there); a double
+    contact one is legitimate (that workspace is the narrower), so it is logged and the mode's BSB
+    tables have no points there."""
+    inside = grid.loc[grid["in_workspace"].to_numpy(bool), "com_y_m"].to_numpy() if len(grid) else np.zeros(0)
+    empty = [float(y) for y in rows if not np.isclose(inside, y, atol=1e-9).any()]
+    if not empty:
+        return
+    span = (f"its grid points span Y = {inside.min():g} to {inside.max():g} m" if len(inside)
+            else "it has no grid point")
+    rows_text = ", ".join(f"{y:g}" for y in empty)
+    if mode == "single":
+        raise ValueError(f"config workspace.bsb_rows_m: no grid point of any contact mode on the row Y = {rows_text} m "
+                         f"(the single contact workspace, which holds the double contact one: {span})")
+    log(f"workspace.bsb_rows_m: no grid point of the {mode} contact workspace on the row Y = {rows_text} m ({span}): "
+        "its BSB tables have none there")
