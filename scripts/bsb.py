@@ -13,7 +13,7 @@ def main(smk):
     grid = pd.read_parquet(smk.input.grid)
     bsb.check_window(grid, config["bsb"], mode, logging.warning)
     points, reach = bsb.grid_points(grid, config["bsb"])
-    problem = setup.problem(mode, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]))
+    problem = setup.problem(mode, setup.meshes.sweep)
     frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # one continuation sweep per grid row
         row = points[:, 1] == y

@@ -16,13 +16,11 @@ def main(smk):
     grids = {mode: bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"], stride=1)}
     bsb_convergence.study_point_index(grids[mode][0], point, f"config bsb.convergence.points[{index}]")
     setup = bsb.Setup.from_config(tables, config)
-    meshes = {mode: [bsb.Mesh.from_config(m)
-                     for m in study["meshes"] if mode in m.get("modes", ["single", "double"])]}
-    reported = {mode: bsb.Mesh.from_config(config["bsb"]["refine"][mode])}
-    solutions = {"sweep": {mode: (bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]), pd.read_parquet(smk.input.sweep))},
-                 "refined": {mode: (reported[mode], pd.read_parquet(smk.input.refined))}}
-    table, starts = bsb_convergence.study(setup, grids, solutions, [point], meshes, reported, study["relative_change"],
-                                  bsb.near_start_options(config["bsb"], study))
+    solutions = {level: {mode: (pd.read_parquet(smk.input[f"{level}_results"]), pd.read_parquet(smk.input[level]))}
+                 for level in ("sweep", "refined")}
+    meshes = setup.meshes
+    table, starts = bsb_convergence.study(setup, grids, solutions, [point], meshes.convergence, meshes.refine,
+                                          study["relative_change"], bsb.near_start_options(config["bsb"], study))
     stage.write_outputs(smk, tables={"table": table, "starts": starts})
 
 

@@ -13,10 +13,10 @@ def main(smk):
     setup = bsb.Setup.from_config(tables, config)
     nlps = bsb.refine_problems(setup, config["bsb"], mode)
     points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
-    indices = bsb.part_indices(points, pd.read_parquet(smk.input.results), config["bsb"]["refine"]["parts"],
-                                      int(smk.wildcards.part))
-    results = bsb.refine_points(setup, nlps, bsb.Mesh.from_config(config["bsb"]["sweep_mesh"]), points, reach, direction,
-                                       pd.read_parquet(smk.input.trajectories), indices, log=logging.info)
+    sweep_rows = pd.read_parquet(smk.input.results)
+    indices = bsb.part_indices(points, sweep_rows, config["bsb"]["refine"]["parts"], int(smk.wildcards.part))
+    results = bsb.refine_points(setup, nlps, sweep_rows, points, reach, direction,
+                                pd.read_parquet(smk.input.trajectories), indices, log=logging.info)
     starts = bsb.start_table("refinement", mode, direction, points, results, nlps.near.mesh)
     stage.write_outputs(smk, tables={"results": bsb.first_step_table(points, results), "starts": starts})
 

@@ -1,15 +1,49 @@
-"""Shared fixtures: the paper run's tables, chain parameters, the CasADi chain, the Pinocchio model."""
+"""Shared fixtures: the paper run's tables, chain parameters, the CasADi chain, the Pinocchio model, a
+small BSB NLP; and the constants several test modules use."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from exobalance import bsb
+from exobalance.bsb import check as bsb_check
 from exobalance.core import codegen, tables
-from exobalance.mina import chain, model, pinocchio_model
+from exobalance.mina import actuator, chain, model, pinocchio_model
 from exobalance.mina import workspace as ws
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0,
+                                  length_m=1e-3, rate=1e-3)
+SMALL = bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5)
+
+
+@pytest.fixture(scope="session")
+def parts(paper_tables, planar_chain, params, foot):
+    """(geometry, a single contact NLP on SMALL, the Pinocchio model with the foot points, contact)."""
+    geometry = ws.ContactGeometry.from_table(foot, 90.0)
+    _, lla = actuator.fit_table(paper_tables["gear_ratio_data"], paper_tables["lla_actuator"].iloc[0], 3, "shipped")
+    joints = actuator.dh_joints(paper_tables["dh_joint_map"], paper_tables["lla_joint_map"],
+                                paper_tables["passive_torque"])
+    limits = bsb.ContactLimits(0.8, geometry.heel_a, geometry.toe_b, geometry.patch_c)
+    points = pinocchio_model.foot_points(geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c)
+    pin_model = pinocchio_model.build_model(params, points)
+    contact = ws.ContactKinematics(planar_chain, geometry, "single")
+    problem = bsb.BSBProblem(planar_chain, joints, lla, contact, geometry, limits, SMALL)
+    return geometry, problem, pin_model, contact
+
+
+# the biped's seed state of docs/energy_shaping.md
+SEED_Q = np.array([0, 0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025])
+SEED_QD = np.array([0, 0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144])
+
+
+def upright_near(planar_chain, contact, point):
+    """A reaching configuration of COM `point` near the upright stance."""
+    reach = ws.COMReach(planar_chain, contact)
+    q = reach.solve(np.asarray(point), np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
+    assert q is not None
+    return q
 
 
 def pytest_sessionstart(session):

@@ -3,15 +3,13 @@ of positions and energies, skew symmetry, energy balance along a simulated phase
 import casadi as ca
 import numpy as np
 import pytest
-from conftest import REPO
+from conftest import REPO, SEED_Q, SEED_QD
 from exobalance.core.tables import load_table
 from exobalance.shaping import biped, walking
 from exobalance.shaping.control import B, Shaping
 from scipy.integrate import solve_ivp
 
 TABLES = REPO / "config" / "tables" / "energy_shaping"
-SEED_Q = np.array([0, 0, -0.25481, 0.25019, -0.16032, 0.49991, -0.03509, -0.2025])  # the seed state of docs/energy_shaping.md
-SEED_QD = np.array([0, 0, -15.09921, 18.83342, -3.058, 0.56038, -0.40946, -0.5144])
 RNG = np.random.default_rng(2018)
 
 

@@ -8,35 +8,15 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import CONFIG, toe_off_pose
+from conftest import CONFIG, SMALL, TOLERANCES, toe_off_pose, upright_near
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import method as bsb_method
-from exobalance.bsb import solve as bsb_solve
 from exobalance.bsb.results import sensitivity_columns
 from exobalance.bsb.solve import stored_candidate
 from exobalance.mina import actuator
 from exobalance.mina import pinocchio_model as pm
 from exobalance.mina import workspace as ws
-
-TOLERANCES = bsb_check.Tolerances(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0,
-                                  length_m=1e-3, rate=1e-3)
-SMALL = bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5)
-
-
-@pytest.fixture(scope="module")
-def parts(paper_tables, planar_chain, params, foot):
-    geometry = ws.ContactGeometry.from_table(foot, 90.0)
-    _, lla = actuator.fit_table(paper_tables["gear_ratio_data"], paper_tables["lla_actuator"].iloc[0], 3, "shipped")
-    joints = actuator.dh_joints(paper_tables["dh_joint_map"], paper_tables["lla_joint_map"],
-                                paper_tables["passive_torque"])
-    limits = bsb.ContactLimits(0.8, geometry.heel_a, geometry.toe_b, geometry.patch_c)
-    pin_model = pm.build_model(params, pm.foot_points(geometry.heel_a, geometry.toe_b, params.lengths[0],
-                                                      geometry.patch_c))
-    contact = ws.ContactKinematics(planar_chain, geometry, "single")
-    problem = bsb.BSBProblem(planar_chain, joints, lla, contact, geometry, limits, SMALL)
-    return geometry, problem, pin_model, contact
-
 
 def _statuses(result) -> str:
     """start:IPOPT status of each of a result's starts, for finding a status in them."""
@@ -87,19 +67,12 @@ def test_local_basis_holds_every_nonzero_basis_value_at_its_knot_interval():
     assert first[0] == 0 and first[-1] == SMALL.intervals - 1
 
 
-def _upright_near(planar_chain, contact, point):
-    reach = ws.COMReach(planar_chain, contact)
-    q = reach.solve(np.asarray(point), np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
-    assert q is not None
-    return q
-
-
 def test_static_trajectory_is_feasible_and_passes_the_check(parts, planar_chain, params):
     """Known answer: standing still at a COM point above the foot is balanced with v = 0, and at
     rest the ground carries the weight, 1,124.9 N."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x = problem.static_start(upright_near(planar_chain, contact, point))
     g = np.asarray(problem.solver.get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
     assert np.all(g >= problem.lbg - 1e-8) and np.all(g <= problem.ubg + 1e-8)
     result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
@@ -112,7 +85,7 @@ def test_static_trajectory_is_feasible_and_passes_the_check(parts, planar_chain,
 def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x = problem.static_start(upright_near(planar_chain, contact, point))
     n = problem.mesh.n_control
     fast = x.copy()
     fast[1:n] += np.linspace(0, 0.6, n - 1)  # the stance ankle swings 0.6 rad: far too fast and far off
@@ -149,7 +122,7 @@ def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
     the check instead of being skipped where its values are NaN."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x = problem.static_start(upright_near(planar_chain, contact, point))
     x[problem.mesh.n_control + 2] = np.nan
     result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
     assert result["max_violation"] == np.inf
@@ -174,7 +147,7 @@ def test_objective_is_the_initial_com_velocity(parts, planar_chain):
     """The NLP's objective at a trajectory equals the COM X velocity at t = 0 that Pinocchio computes."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x = problem.static_start(upright_near(planar_chain, contact, point))
     rng = np.random.default_rng(0)
     x = x + rng.normal(0, 0.02, x.size)
     f = float(problem.solver.get_function("nlp_f")(x, np.r_[point, 1.0]))
@@ -185,7 +158,7 @@ def test_objective_is_the_initial_com_velocity(parts, planar_chain):
 def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, planar_chain):
     _, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
     forward = bsb.solve_point(problem, pin_model, point, 1.0, start, TOLERANCES, 10)
     assert forward["status"] in ("balanced", "solver_failure")
     if forward["status"] == "balanced":  # a maximum over trajectories includes standing still
@@ -195,7 +168,7 @@ def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, plana
 
 def test_three_outcomes(parts, planar_chain):
     geometry, problem, pin_model, contact = parts
-    reach = _upright_near(planar_chain, contact, (0.0, 0.98))
+    reach = upright_near(planar_chain, contact, (0.0, 0.98))
     # a COM 1.5 m high is outside the workspace: locally infeasible from the start
     far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.static_start(reach), None)],
                           TOLERANCES, 10)
@@ -217,7 +190,7 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
     sweep, the independent check rejects each one, and each is kept as a solver failure."""
     _, problem, pin_model, contact = parts
     points = np.array([[x, 0.98] for x in (0.04, -0.04, 0.0)])
-    reach = np.array([_upright_near(planar_chain, contact, p) for p in points])
+    reach = np.array([upright_near(planar_chain, contact, p) for p in points])
     results = bsb.sweep_row(problem, pin_model, points, reach, -1.0, TOLERANCES, 10)
     assert len(results) == 3
     for result in results:
@@ -262,7 +235,7 @@ def test_the_check_finds_the_knot_intervals_where_a_trajectory_violates(parts, p
     their largest is max_violation."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    x = problem.static_start(_upright_near(planar_chain, contact, point))
+    x = problem.static_start(upright_near(planar_chain, contact, point))
     assert bsb_check.check(problem, pin_model, x, point, 20, TOLERANCES)["max_violation"] <= 1.0
     n, j, joint = SMALL.n_control, 2, 3
     x[joint * n + j] = planar_chain.params.upper[joint] + 3.0  # the curve reaches a part of it
@@ -285,7 +258,7 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it
     mesh, point = bsb.Mesh(1.5, 6, 4, 1.5), np.array([0.04, 0.98])
     nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, mesh,
                          margins=bsb.Margins.of(TOLERANCES, 1.0), retry_margins=bsb.Margins.of(TOLERANCES, 3.0))
-    start = [("static", nlp.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", nlp.static_start(upright_near(planar_chain, contact, point)), None)]
     first_solve = nlp.solve(point, 1.0, start[0][1])
     first_check = bsb_check.check(nlp, pin_model, first_solve["x"], point, 10, TOLERANCES)
     assert first_check["max_violation"] > 2.0
@@ -312,7 +285,7 @@ def test_a_gross_violation_is_retried_inside_the_retry_margins_everywhere(parts,
     tolerances), whose solution passes; every start is recorded, the first solve as without retry."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
     retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     plain = bsb.solve_point(problem, pin_model, point, -1.0, start, TOLERANCES, 10)
@@ -338,7 +311,7 @@ def test_a_retry_that_returns_no_solution_is_solved_again_with_the_monotone_barr
     'retry_monotone') inside the same bounds, whose solution passes; every start is recorded."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
     retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     solve, calls = retrying.solve, []
@@ -402,7 +375,7 @@ def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, param
 def _three_points_of_a_row(planar_chain, contact):
     """Three neighbouring grid points (X = -0.02, 0, 0.02 m at Y = 0.98 m) and their static configurations."""
     points = np.array([[x, 0.98] for x in (-0.02, 0.0, 0.02)])
-    return points, np.array([_upright_near(planar_chain, contact, p) for p in points])
+    return points, np.array([upright_near(planar_chain, contact, p) for p in points])
 
 
 def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
@@ -500,7 +473,7 @@ def _running(pid: int) -> bool:
 def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
     _, problem, pin_model, contact = parts
     points = np.array([[0.0, 0.98], [0.0, 1.5]])
-    reach = np.array([_upright_near(planar_chain, contact, points[0])] * 2)
+    reach = np.array([upright_near(planar_chain, contact, points[0])] * 2)
     results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
     table = bsb.result_rows(problem, points, "forward", results, 10)
     assert list(table.columns) == bsb.RESULT_COLUMNS + list(sensitivity_columns(problem).values()) and len(table) == 2
@@ -556,12 +529,17 @@ def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, 
         assert nnz[0] == nnz[1]
 
 
+ON_SMALL = pd.DataFrame({"direction": ["backward"], "com_x_m": [-0.02], "com_y_m": [0.98], "horizon_s": [SMALL.horizon],
+                         "intervals": [SMALL.intervals], "points_per_interval": [SMALL.points_per_interval],
+                         "grading": [SMALL.grading]})  # a result row of a solution on SMALL
+
+
 def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
     """bsb.stored_solution (the refinement's and the convergence study's start) recovers a solution's decision variables from its stored
     trajectory rows (DH angles and trailing wrench at the collocation times)."""
     geometry, problem, _, contact = parts
     rng = np.random.default_rng(3)
-    q = _upright_near(planar_chain, contact, (0.0, 0.98))
+    q = upright_near(planar_chain, contact, (0.0, 0.98))
     single_x = problem.static_start(q) + rng.normal(0, 0.02, problem.n_x)
     double_contact = ws.ContactKinematics(planar_chain, geometry, "double")
     double = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, double_contact, geometry, problem.limits, SMALL)
@@ -573,13 +551,19 @@ def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
         result = {"x": x, "status": "balanced"}
         rows = bsb.trajectory_rows(prob, np.array([[-0.02, 0.98]]), "backward", [result])
         assert rows.notna().all().all()  # (a near-straight trailing knee: small perturbations keep the loop closed)
-        recovered = bsb.stored_solution(prob, SMALL, rows.sample(frac=1.0, random_state=0), "backward",
-                                               (-0.02, 0.98))
+        recovered = bsb.stored_solution(prob, ON_SMALL, rows.sample(frac=1.0, random_state=0), "backward",
+                                        (-0.02, 0.98))
         np.testing.assert_allclose(recovered, x, atol=1e-8)
-        assert bsb.stored_solution(prob, SMALL, rows, "forward", (-0.02, 0.98)) is None
-        assert bsb.stored_solution(prob, SMALL, rows, "backward", (-0.02, 1.0)) is None
+        assert bsb.stored_solution(prob, ON_SMALL, rows, "forward", (-0.02, 0.98)) is None
+        assert bsb.stored_solution(prob, ON_SMALL, rows, "backward", (-0.02, 1.0)) is None
+        assert bsb.stored_solution(prob, ON_SMALL.iloc[:0], rows, "backward", (-0.02, 0.98)) is None  # no result row
     nothing_kept = bsb.trajectory_rows(problem, np.array([[-0.02, 0.98]]), "backward", [{"x": None}])
-    assert bsb.stored_solution(problem, SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
+    assert bsb.stored_solution(problem, ON_SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
+
+
+def test_a_stored_solutions_mesh_is_its_result_rows():
+    assert bsb.solution_mesh(ON_SMALL, "backward", (-0.02, 0.98)) == SMALL
+    assert bsb.solution_mesh(ON_SMALL, "forward", (-0.02, 0.98)) is None
 
 
 SWEEP = bsb.Mesh(horizon=2.0, intervals=6, points_per_interval=6, grading=2.5)  # the smoke run's
@@ -609,14 +593,14 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     config = _refine_config(refined)
     setup = bsb.Setup.from_config(paper_tables, config)
     points = np.array([[0.0, 0.98], [0.6, 0.98], [1.0, 0.98]])  # the last two: far in front of the foot
-    reach = np.array([_upright_near(planar_chain, contact, points[0])] * 3)
+    reach = np.array([upright_near(planar_chain, contact, points[0])] * 3)
     sweep_problem = setup.problem("single", SWEEP)
     sweep_results, sweep_rows = bsb.sweep(setup, sweep_problem, points, reach, "forward")
     assert list(sweep_rows["status"]) == ["balanced", "no_balanced_state", "no_balanced_state"]
     trajectories = bsb.trajectory_rows(sweep_problem, points, "forward", sweep_results)
     nlps = bsb.refine_problems(setup, config["bsb"], "single")
     problem = nlps.near
-    results = bsb.refine_row(setup, nlps, SWEEP, points, reach, "forward", trajectories)
+    results = bsb.refine_row(setup, nlps, sweep_rows, points, reach, "forward", trajectories)
     kinds = [a["start"] for a in results[0]["attempts"]]
     assert kinds[0] == "sweep" and {"static", "rest"} <= set(kinds)  # the paper config: single contact's rest start
     assert nlps.better_neighbour  # and its better-neighbour starts
@@ -655,7 +639,7 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
         return solve(point, direction, x0, *args)
 
     monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
-    fallback = bsb.refine_row(setup, nlps, SWEEP, points[:1], reach[:1], "forward",
+    fallback = bsb.refine_row(setup, nlps, sweep_rows.iloc[:1], points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
     crashed = fallback["attempts"][0]
     assert (crashed["start"], crashed["return_status"], crashed["iterations"]) == ("sweep", "error: crash", 0)
@@ -690,7 +674,7 @@ def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
     near, cold = (_Stub(name=name, static_start=lambda reach: np.array([-1])) for name in ("near", "cold"))
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
-    return bsb.refine_row(setup, bsb.RefineNLPs(near, cold), SWEEP, points, np.zeros(n), "forward", None)
+    return bsb.refine_row(setup, bsb.RefineNLPs(near, cold), None, points, np.zeros(n), "forward", None)
 
 
 @pytest.mark.parametrize("gain", [True, False])
@@ -758,7 +742,7 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(3)])
     reach = np.array([[10.0 + i] for i in range(3)])
-    results = bsb.refine_points(setup, bsb.RefineNLPs(problem, problem, rest_start=True), SWEEP,
+    results = bsb.refine_points(setup, bsb.RefineNLPs(problem, problem, rest_start=True), None,
                                        points, reach, "forward", None, range(3))
     assert calls == [c for i in range(3) for c in (("sweep", i, 0.0), ("static", i, 10.5 + i), ("rest", i, 100.5 + i))]
     assert [r["best_start"] for r in results] == ["sweep", "rest", "sweep"]
@@ -863,12 +847,12 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
                                **{c: 0 for c in bsb.RESULT_COLUMNS + bsb.SWEEP_COLUMNS
                                   if c not in ("com_x_m", "com_y_m", "status")}})
 
-    one_process = bsb.refine_row(setup, nlps, SWEEP, points, np.zeros(n), "forward", None)
+    one_process = bsb.refine_row(setup, nlps, sweep_rows, points, np.zeros(n), "forward", None)
     one_process_calls, calls[:] = list(calls), []
     parts = [bsb.part_indices(points, sweep_rows, n_parts, part) for part in range(n_parts)]
     assert [list(p) for p in parts] == dealt
     for part, indices in enumerate(parts):
-        results = bsb.refine_points(setup, nlps, SWEEP, points, np.zeros(n), "forward", None, indices)
+        results = bsb.refine_points(setup, nlps, sweep_rows, points, np.zeros(n), "forward", None, indices)
         bsb.first_step_table(points, results).to_parquet(tmp_path / f"part{part}.parquet")
         bsb.start_table("refinement", "single", "forward", points, results, SWEEP).to_parquet(
             tmp_path / f"part{part}_starts.parquet")
@@ -907,7 +891,7 @@ def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actu
                        for model in (problem.actuator, actuator.NoActuatorLimits()))
     assert len(tight_nlp.lbg_point) - len(free.lbg_point) == 3 * len(problem.joints)
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
     tight = bsb.solve_point(tight_nlp, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert tight["status"] == "balanced"
     setup = SimpleNamespace(pin_model=pin_model, check_points_per_interval=10, tolerances=TOLERANCES)
@@ -932,7 +916,7 @@ def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts
                               retry_margins=margins, limit_scales=scales)
 
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
     nominal = nlp()
     result = bsb.solve_point(nominal, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert result["status"] == "balanced" and result["best_start"] == "retry"

@@ -5,11 +5,11 @@ import ctypes
 
 import numpy as np
 import pytest
+from conftest import SMALL, TOLERANCES, upright_near
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import linear_solver
 from exobalance.mina import workspace as ws
-from test_bsb import SMALL, TOLERANCES, _upright_near, parts  # noqa: F401 (the fixture)
 
 
 def ipopt_kkt(rng, n_control=12, n_coordinates=3, inequalities=40, equalities=4, active=0.3, indefinite=0.0,
@@ -125,7 +125,7 @@ def test_an_hsl_solver_without_its_library_is_a_clear_error(tmp_path):
 @pytest.mark.parametrize("mode,point,direction,options", [
     ("single", (0.0, 0.98), 1.0, {}), ("single", (0.02, 0.98), -1.0, {}), ("double", (-0.02, 0.98), 1.0, {}),
     ("single", (0.0, 0.98), 1.0, {"ipopt.start_with_resto": "yes"})])  # through IPOPT's restoration phase
-def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, direction, options):  # noqa: F811
+def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, direction, options):
     geometry, problem, pin_model, contact = parts
     mesh = bsb.Mesh(horizon=1.5, intervals=8, points_per_interval=3, grading=1.5)
     contact = ws.ContactKinematics(planar_chain, geometry, mode)
@@ -133,7 +133,7 @@ def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, directi
         seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
         q = ws.COMReach(planar_chain, contact).solve(np.array(point), seed)
     else:
-        q = _upright_near(planar_chain, contact, point)
+        q = upright_near(planar_chain, contact, point)
     results, violations = {}, {}
     for name in ("mumps", "condensed"):
         nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, mesh,
@@ -145,7 +145,7 @@ def test_the_bsb_optimum_equals_mumpss(parts, planar_chain, mode, point, directi
     assert violations["condensed"] == pytest.approx(violations["mumps"], rel=0.05, abs=0.01)  # the same trajectory
 
 
-def test_a_breakdown_of_the_condensed_solver_is_solved_again_with_mumps_and_recorded(parts, planar_chain,  # noqa: F811
+def test_a_breakdown_of_the_condensed_solver_is_solved_again_with_mumps_and_recorded(parts, planar_chain,
                                                                                      monkeypatch):
     """Where every start ends in a breakdown of the step computation (a status IPOPT gives when its
     linear solver fails), the point is solved once more with MUMPS (start "mumps") and not lost;
@@ -154,7 +154,7 @@ def test_a_breakdown_of_the_condensed_solver_is_solved_again_with_mumps_and_reco
     condensed = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
                                linear_solver=linear_solver.LinearSolver("condensed"))
     point = np.array([0.0, 0.98])
-    start = [("static", condensed.static_start(_upright_near(planar_chain, contact, point)), None)]
+    start = [("static", condensed.static_start(upright_near(planar_chain, contact, point)), None)]
     solve = condensed.solve
     monkeypatch.setattr(condensed, "solve", lambda *args, **kwargs: {**solve(*args, **kwargs), "success": False,
                                                                      "return_status": "Error_In_Step_Computation"})

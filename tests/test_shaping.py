@@ -13,7 +13,7 @@ from exobalance.shaping import biped, gaits, walking
 from exobalance.shaping import control as shaping
 from exobalance.shaping import tables as shaping_tables
 from exobalance.shaping.control import B, Shaping
-from test_biped import SEED_Q, SEED_QD
+from conftest import SEED_Q, SEED_QD
 
 TABLES = REPO / "config" / "tables" / "energy_shaping"
 CASES = [Shaping(1.0, 1.1), Shaping(1.0, 0.9), Shaping(2.0, 1.0), Shaping(1.2, 1.0), Shaping(0.8, 1.0),

@@ -220,7 +220,9 @@ rule bsb_convergence_point:
         **bsb_tables(config),
         grid=lambda wc: f"results/workspace/{convergence_point(wc)['mode']}_grid.parquet",
         sweep=convergence_row(rules.bsb.output.trajectories),
+        sweep_results=convergence_row(rules.bsb.output.results),
         refined=convergence_row(rules.bsb_refine.output.trajectories),
+        refined_results=convergence_row(rules.bsb_refine.output.results),
     output:
         table=report("results/bsb/convergence_{point}.parquet", caption="../report/bsb_convergence.rst",
                      category="BSB"),

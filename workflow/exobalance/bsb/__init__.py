@@ -13,22 +13,22 @@ Modules, in the order of the method:
 
 The names the stage scripts use are importable from here.
 """
-from exobalance.bsb.mesh import Mesh
+from exobalance.bsb.mesh import Mesh, Meshes
 from exobalance.bsb.method import (below_chord, continue_row, from_tighter, part_indices, refine_points, refine_row,
                                    row_starts, sweep, sweep_row)
 from exobalance.bsb.problem import DIRECTIONS, BSBProblem, ContactLimits, Margins, closed_chain, hard_time_limit
 from exobalance.bsb.results import (RESULT_COLUMNS, SWEEP_COLUMNS, first_step_results, first_step_table, project,
-                                    refined_rows, refined_trajectories, result_rows, stored_final_configuration,
-                                    stored_solution, trajectory_rows)
+                                    refined_rows, refined_trajectories, result_rows, solution_mesh,
+                                    stored_final_configuration, stored_solution, trajectory_rows)
 from exobalance.bsb.setup import RefineNLPs, Setup, check_window, grid_points, near_start_options, refine_problems
 from exobalance.bsb.solve import better_result, guarded_solve, solve_point
 from exobalance.bsb.starts import Start
 from exobalance.bsb.starts import table as start_table
 
-__all__ = ["Mesh", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points", "refine_row",
+__all__ = ["Mesh", "Meshes", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points", "refine_row",
            "row_starts", "sweep", "sweep_row",
            "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "RESULT_COLUMNS", "SWEEP_COLUMNS",
            "first_step_results", "first_step_table", "project", "refined_rows", "refined_trajectories",
-           "result_rows", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",
+           "result_rows", "solution_mesh", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",
            "Setup", "check_window", "grid_points", "near_start_options", "refine_problems", "better_result", "guarded_solve",
            "hard_time_limit", "solve_point", "Start", "start_table"]

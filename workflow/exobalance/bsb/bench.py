@@ -122,7 +122,7 @@ def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBPr
     # but the refinement's hard limit: a solve stuck inside one MUMPS factorization would otherwise never end
     hard_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
     return dataclasses.replace(setup, retry_margins=None).problem(
-        mode, bsb.Mesh.from_config(bsb_config["refine"][mode]), "plain", hard_time_limit_s=hard_limit, **options)
+        mode, setup.meshes.refine[mode], "plain", hard_time_limit_s=hard_limit, **options)
 
 
 def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray, reach: np.ndarray,
@@ -304,7 +304,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     root, out = Path.cwd(), Path(args.out) / f"stride{args.stride}"
     config = yaml.safe_load(Path(args.config).read_text())
-    meshes = "; ".join(f"{mode} {bsb.Mesh.from_config(config['bsb']['refine'][mode]).label()}" for mode in ("single", "double"))
+    run_meshes = bsb.Meshes.from_config(config["bsb"]).refine
+    meshes = "; ".join(f"{mode} {mesh.label()}" for mode, mesh in run_meshes.items())
     print(f"BSB benchmark on the converged meshes ({meshes}), grid stride {args.stride}", flush=True)
     for name in args.run:
         result = run(name, config, args, root, out)

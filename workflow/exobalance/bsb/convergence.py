@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.problem import DIRECTIONS, BSBProblem
-from exobalance.bsb.results import project, stored_solution
+from exobalance.bsb.problem import DIRECTIONS
+from exobalance.bsb.results import project, solution_mesh, stored_solution
 from exobalance.bsb.setup import Setup
 from exobalance.bsb import starts as start_records
 from exobalance.bsb.solve import better_result, solve_point, stored_candidate
@@ -33,7 +33,7 @@ def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[di
     """One row per (study point, mesh), each mode's meshes (`meshes[mode]`) in the given order:
     v_extreme, its relative change to the previous mesh and to the mode's reported mesh
     (`within_threshold_of_reported`: below `threshold`); and the starts table of all its solves.
-    solutions: start name -> mode -> (mesh, trajectories table) of the pipeline's solutions
+    solutions: start name -> mode -> (result table, trajectories table) of the pipeline's solutions
     ('sweep', 'refined'); options: IPOPT's."""
     rows, start_tables = [], []
     for mode in sorted({p["mode"] for p in points}):
@@ -88,9 +88,9 @@ def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> tuple
     starts, stored = [], []
     if k in previous and previous[k][1] is not None:
         starts.append((Start.PREVIOUS_MESH, project(problem, previous[k][0], previous[k][1]), None))
-    for name, (mesh, trajectories) in solutions.items():
-        x0 = stored_solution(problem, mesh, trajectories, spec["direction"], com[i])
-        if x0 is not None and mesh == problem.mesh:  # the pipeline's optimum of this very NLP
+    for name, (rows, trajectories) in solutions.items():
+        x0 = stored_solution(problem, rows, trajectories, spec["direction"], com[i])
+        if x0 is not None and solution_mesh(rows, spec["direction"], com[i]) == problem.mesh:  # this NLP's optimum
             stored.append((Start(f"{name}_as_stored"), x0))
         elif x0 is not None:
             starts.append((Start(name), x0, None))

@@ -74,6 +74,12 @@ class Mesh:
         return BSpline(self.knots, control, self.degree)
 
     @classmethod
+    def of_row(cls, row) -> "Mesh":
+        """The mesh a result table's row was solved on, from its columns horizon_s, intervals,
+        points_per_interval, grading (a row of a namedtuple, Series or dict)."""
+        return cls.from_config(row._asdict() if hasattr(row, "_asdict") else row)
+
+    @classmethod
     def from_config(cls, mesh: dict) -> "Mesh":
         """The mesh of a config entry {horizon_s, intervals, points_per_interval, grading} (bsb.sweep_mesh,
         bsb.refine.<mode>, an entry of bsb.convergence.meshes; other keys are ignored)."""
@@ -83,3 +89,25 @@ class Mesh:
     def label(self) -> str:
         return (f"t_f={self.horizon:g}s, {self.intervals} intervals (grading {self.grading:g}) x "
                 f"{self.points_per_interval} points, degree {self.degree}")
+
+
+MODES = ("single", "double")
+
+
+@dataclass(frozen=True)
+class Meshes:
+    """A run's meshes, from its config's bsb section (the one place they are built): the sweep's,
+    the refinement's per contact mode (the converged meshes) and the convergence study's per mode,
+    in its order. A job's config may hold only some sections (a sweep's has no refinement): the
+    others are then empty."""
+    sweep: Mesh
+    refine: dict  # mode -> Mesh
+    convergence: dict  # mode -> list[Mesh]
+
+    @classmethod
+    def from_config(cls, bsb: dict) -> "Meshes":
+        refine = bsb.get("refine", {})
+        study = bsb.get("convergence", {}).get("meshes", [])
+        return cls(Mesh.from_config(bsb["sweep_mesh"]),
+                   {mode: Mesh.from_config(refine[mode]) for mode in MODES if mode in refine},
+                   {mode: [Mesh.from_config(m) for m in study if mode in m.get("modes", MODES)] for mode in MODES})

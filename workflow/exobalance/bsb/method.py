@@ -81,26 +81,26 @@ more than this since the last try: smaller changes give the same start in effect
 X = -0.12 and -0.10 m backward re-solved on 1e-5 m/s changes of each other, 88 s, no gain)."""
 
 
-def refine_row(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+def refine_row(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
                direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
     """bsb.solve_point results on the converged mesh for the points of one grid row (None: not
     refined, the sweep's outcome stands): refine_points at every point, then continue_row."""
     indices = np.arange(len(points))
-    results = refine_points(setup, nlps, sweep_mesh, points, reach, direction_name, trajectories, indices, log)
+    results = refine_points(setup, nlps, sweep_rows, points, reach, direction_name, trajectories, indices, log)
     return continue_row(setup, nlps, points, direction_name, results, log)
 
 
-def refine_points(setup: Setup, nlps: RefineNLPs, sweep_mesh: Mesh, points: np.ndarray, reach: np.ndarray,
+def refine_points(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
                   direction_name: str, trajectories: pd.DataFrame, indices, log=None) -> list[dict | None]:
     """The refinement's first step at the row's points `indices`, each independent of the others (so
     they may be solved in any order or process): at every point the sweep balanced, from the sweep's
     solution ('sweep'), from the static configuration ('static') and, if nlps.rest_start, from rest
     in the configuration the sweep's solution ends in ('rest'), the best kept; None elsewhere.
-    The rest start is cold: the finer mesh's optimum near the sweep's end pose is often a better one
+    sweep_rows, trajectories: the sweep's result and trajectories tables. The rest start is cold: the finer mesh's optimum near the sweep's end pose is often a better one
     than the sweep's start, kept near its coarse path by the small barrier, reaches."""
     results: list[dict | None] = [None] * len(points)
     for i in indices:
-        x0 = stored_solution(nlps.near, sweep_mesh, trajectories, direction_name, points[i])
+        x0 = stored_solution(nlps.near, sweep_rows, trajectories, direction_name, points[i])
         if x0 is not None:
             _solve(setup, nlps.near, points, i, direction_name, (Start.SWEEP, x0, None), results, log)
             static = [(Start.STATIC, reach[i])]
@@ -205,12 +205,11 @@ def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
         i = int(np.argmin(np.hypot(points[:, 0] - row.com_x_m, points[:, 1] - row.com_y_m)))
         if np.hypot(*(points[i] - (row.com_x_m, row.com_y_m))) > 1e-9:
             continue  # not a point of this run's grid
-        mesh = Mesh(row.horizon_s, int(row.intervals), int(row.points_per_interval), row.grading)
-        x0 = stored_solution(nlps.near, mesh, tighter_trajectories, direction_name, points[i])
+        x0 = stored_solution(nlps.near, rows, tighter_trajectories, direction_name, points[i])
         if x0 is None:
             continue
         _solve(setup, nlps.near, points, i, direction_name, (Start.TIGHTER, x0, None), results, log)
-        if mesh == nlps.near.mesh:
+        if Mesh.of_row(row) == nlps.near.mesh:
             candidate = stored_candidate(setup, nlps.near, points[i], direction, Start.TIGHTER_AS_STORED, x0)
             results[i] = better_result(results[i], candidate, direction)
     return results

@@ -169,13 +169,23 @@ def _stored_rows(problem: BSBProblem, trajectories: pd.DataFrame, direction: str
     return None if rows.empty else rows.sort_values("t_s")
 
 
-def stored_solution(problem: BSBProblem, mesh: Mesh, trajectories: pd.DataFrame, direction: str,
-                   point) -> np.ndarray | None:
-    """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows
-    of solutions on `mesh`, at its collocation times) projected on `problem`; None if there is none.
-    On `mesh` itself the fit recovers the solution's decision variables exactly."""
+def solution_mesh(results: pd.DataFrame, direction: str, point) -> Mesh | None:
+    """The mesh the solution at (direction, COM point) of a result table was solved on, from its
+    row's columns (Mesh.of_row); None if the table has no row there."""
+    at = results[(results["direction"] == direction) & np.isclose(results["com_x_m"].astype(float), point[0])
+                 & np.isclose(results["com_y_m"].astype(float), point[1])]
+    return Mesh.of_row(at.iloc[0]) if len(at) else None
+
+
+def stored_solution(problem: BSBProblem, results: pd.DataFrame, trajectories: pd.DataFrame, direction: str,
+                    point) -> np.ndarray | None:
+    """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows,
+    at the collocation times of its mesh, solution_mesh of its result table `results`) projected on
+    `problem`; None if there is none. On its own mesh the fit recovers the solution's decision
+    variables exactly."""
     rows = _stored_rows(problem, trajectories, direction, point)
-    if rows is None:
+    mesh = None if rows is None else solution_mesh(results, direction, point)
+    if mesh is None:
         return None
     Q = rows[STATE_COLUMNS].to_numpy()
     basis = mesh.basis(rows["t_s"].to_numpy())

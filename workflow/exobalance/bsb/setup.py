@@ -10,7 +10,7 @@ import pandas as pd
 
 from exobalance.bsb.check import Tolerances
 from exobalance.bsb.linear_solver import LinearSolver
-from exobalance.bsb.mesh import Mesh
+from exobalance.bsb.mesh import Mesh, Meshes
 from exobalance.bsb.problem import BSBProblem, ContactLimits, Margins
 from exobalance.mina import actuator, model, pinocchio_model
 from exobalance.mina.chain import PlanarChain
@@ -20,7 +20,7 @@ from exobalance.mina.workspace import ContactGeometry, ContactKinematics
 @dataclass(frozen=True)
 class Setup:
     """Everything the NLPs of one run share, from the tables and the config's model, actuator,
-    workspace and bsb sections; `problem(mode, mesh)` builds one NLP."""
+    workspace and bsb sections, its meshes among them; `problem(mode, mesh)` builds one NLP."""
     chain: PlanarChain
     joints: list
     actuator: object  # the joint actuator model (actuator.joint_actuator)
@@ -33,6 +33,7 @@ class Setup:
     margins: Margins
     retry_margins: Margins | None  # None: no retry
     linear_solver: LinearSolver
+    meshes: Meshes
 
     @classmethod
     def from_config(cls, tables: dict, config: dict) -> "Setup":
@@ -51,7 +52,7 @@ class Setup:
                    bsb["check_points_per_interval"],
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
                    Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None,
-                   LinearSolver.from_config(bsb))
+                   LinearSolver.from_config(bsb), Meshes.from_config(bsb))
 
     def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", linear_solver: LinearSolver | None = None,
                 hard_time_limit_s: float | None = None, **ipopt_options) -> BSBProblem:
@@ -122,7 +123,7 @@ class RefineNLPs:
 
 def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
     """The refinement's NLPs on the converged mesh, with its iteration and time limits (bsb.refine)."""
-    mesh, limits = Mesh.from_config(bsb["refine"][mode]), bsb["refine"]
+    mesh, limits = setup.meshes.refine[mode], bsb["refine"]
     cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
     return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold),
                       mode in limits["rest_start_modes"], mode in limits["better_neighbour_modes"])
