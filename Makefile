@@ -7,7 +7,7 @@ CORES ?= 2
 # make bench's options, e.g. --reference-revision <commit> or --stride 4 (python -m exobalance.bsb.bench --help)
 BENCH_ARGS ?=
 
-.PHONY: setup run run-slurm smoke study test verify bench clean
+.PHONY: setup run run-slurm smoke study test test-fast verify bench clean
 
 $(STAMP): requirements.lock pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,10 @@ study: setup
 
 test: setup
 	$(BIN)/pytest
+
+# The edit loop's tier: every module's unit tests, without the workflow runs and long solves (pytest -m slow)
+test-fast: setup
+	$(BIN)/pytest -m "not slow"
 
 verify: setup
 	$(BIN)/snakemake --cores 1 verify

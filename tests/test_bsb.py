@@ -903,6 +903,7 @@ def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actu
     assert -best["v_extreme_mps"] >= -tight["v_extreme_mps"]
 
 
+@pytest.mark.slow
 def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts, planar_chain):
     """d v_extreme / d ln(limit) by the envelope theorem (the optimum's multipliers, no extra solve)
     against central differences of re-solves with the limit scaled by 1 +- 1 % (X = 0.00 m

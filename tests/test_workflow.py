@@ -18,6 +18,8 @@ import yaml
 from conftest import REPO
 from exobalance.core import provenance, same_results
 
+pytestmark = pytest.mark.slow  # every test here runs the workflow
+
 SMOKE = yaml.safe_load((REPO / "config/smoke.yaml").read_text())
 
 SMOKE_TOLERANCE_M = 1e-3  # bsb.tolerances.length_m of config.yaml (smoke.yaml keeps it)

@@ -142,6 +142,7 @@ def test_double_contact_workspace_lies_inside_single(modes, planar_chain):
     assert (s.loc[common, "x_max_m"] >= d.loc[common, "x_max_m"] - 1e-7).all()
 
 
+@pytest.mark.slow
 def test_grid_points_are_reached_and_flag_the_bsb_row(modes, planar_chain):
     contact, Q, coms, ranges = modes["single"]
     rows = ranges[(ranges.y_m >= 0.5) & (ranges.y_m <= 1.02)]

@@ -7,7 +7,6 @@ from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 from snakemake.utils import validate
 
-from exobalance import prebuild
 from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.core import codegen, config_checks, provenance
 from exobalance.core.tables import TableError, load_all
@@ -46,6 +45,8 @@ except ValueError as err:
 
 
 onstart:
+    from exobalance import prebuild  # the energy-shaping modules only for a run that starts
+
     started = time.perf_counter()
     jobs = [{"rule": job.rule.name, "params": dict(job.params.items()), "input": dict(job.input.items()),
              "wildcards": dict(job.wildcards.items())} for job in workflow.dag.needrun_jobs()]
