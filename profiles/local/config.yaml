@@ -1,3 +1,3 @@
-# This machine's settings (what `make run` uses): snakemake --profile profiles/local
+# The local profile (what `make run` uses): snakemake --profile profiles/local
 cores: 2
 show-failed-logs: true

@@ -36,8 +36,7 @@ SWEEP_PRIORITY = 5
 def refine_part_priority(wildcards):
     """bsb_refine_points: the parts of a mode and direction that holds a study point
     (bsb.convergence.points) first, as their chain goes on through bsb_refine to the study point's
-    job, the longest tails; a chain left to the end runs on one core alone (measured: the double
-    contact study point, 105 s, after everything else)."""
+    job, the longest tails; a chain left to the end runs on one core alone."""
     holds = any(p["mode"] == wildcards["mode"] and p["direction"] == wildcards["direction"]
                 for p in config["bsb"]["convergence"]["points"])
     return 2 * holds + single_contact_first(wildcards)

@@ -7,8 +7,8 @@ NLP is not convex: with the pipeline's own solutions among the starts, every mes
 least as well as the pipeline did. On the sweep mesh and the reported (refined) mesh the pipeline's
 solution there is a solution of the study's NLP itself: there it is a candidate as it is (start
 '<name>_as_stored', checked again), not a start, so that the study's value there is at least the
-pipeline's. (Solved from, it is the pipeline's own solve again: measured, such solves ended at the
-same or a lower optimum at all 6 such meshes and points of the paper run.) The relative change to
+pipeline's (solved from, it is the pipeline's own solve again, which does not keep its optimum:
+docs/measurements.md). The relative change to
 the previous mesh and to the reported mesh shows whether the reported mesh is converged."""
 from __future__ import annotations
 

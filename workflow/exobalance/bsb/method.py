@@ -15,8 +15,7 @@ therefore solved twice more on the converged mesh, and the better checked soluti
 sweep solution projected there (least squares on the new collocation times), with a small monotone
 barrier so that IPOPT stays with that optimum instead of re-searching from the interior; and cold,
 from its static configuration with the sweep's adaptive barrier, which on the finer mesh can reach
-a better local optimum than the coarse one led to (measured: 0.9045 vs 0.9038 m/s at single
-contact X = 0.02 m forward). Beyond the ends of the refined range, the next point out is solved
+a better local optimum than the coarse one led to (docs/measurements.md). Beyond the ends of the refined range, the next point out is solved
 from its refined neighbour (continuation on the converged mesh), outwards until one is not
 balanced: the converged mesh may balance points the coarse one could not. The points beyond that
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
@@ -25,7 +24,7 @@ Last, a point whose d * v_extreme lies below the chord of its two neighbours' is
 each neighbour's refined solution, and (in the modes of bsb.refine.better_neighbour_modes) any
 other point from each neighbour whose d * v_extreme is larger, until no such start is left
 (`row_starts`): a boundary varies smoothly with x, and such a dip is a worse local optimum
-(measured: single X = -0.26 m forward 1.4497 to 1.5087 m/s from X = -0.28 m's solution). Each
+(docs/measurements.md, the chord pass). Each
 start carries the neighbour's multipliers, so it costs a warm solve; where one ends locally
 infeasible, the point is solved cold from each neighbour's solution.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
@@ -77,8 +76,8 @@ def sweep(setup: Setup, problem: BSBProblem, points, reach, direction_name: str,
 
 NEIGHBOUR_RETRY_MIN_GAIN_MPS = 1e-4
 """A neighbour's solution is tried again at a point (row_starts) only once its d * v has grown by
-more than this since the last try: smaller changes give the same start in effect (measured: single
-X = -0.12 and -0.10 m backward re-solved on 1e-5 m/s changes of each other, 88 s, no gain)."""
+more than this since the last try: smaller changes give the same start in effect
+(docs/measurements.md)."""
 
 
 def refine_row(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
@@ -129,10 +128,8 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
     is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS). A point where such a start ends locally infeasible is
     solved once more from each balanced neighbour's solution without its multipliers, by the cold
     NLP's barrier, which first moves into the interior instead of staying near the neighbour's
-    optimum ('neighbour_cold'; measured: single contact X = 0.26 m forward, both better-neighbour
-    starts infeasible, from the other neighbour cold -0.0136 against the sweep start's -0.0144 m/s;
-    made at every point, these starts gained more than 1e-4 m/s only there and at one other point,
-    for 413 CPU s in the two directions, so they are not made everywhere)."""
+    optimum ('neighbour_cold'; made only where a warm start failed, as made everywhere they gain
+    at almost no point: docs/measurements.md#cold-starts-from-the-neighbours)."""
     direction = DIRECTIONS[direction_name]
     order = np.argsort(points[:, 0])
     for sweep in (order, order[::-1]):
@@ -179,8 +176,7 @@ def row_starts(x: np.ndarray, speed: np.ndarray, better_neighbour: bool = True) 
     speed: d * v_extreme, NaN where not balanced): at a point below its neighbours' chord from each
     neighbour ('chord'), elsewhere, if better_neighbour, from each balanced neighbour with the
     larger speed ('better_neighbour'). Below the chord or not, a neighbour that balances faster
-    shows that the point's optimum may be a worse local one (measured: single contact X = -0.24 m
-    backward, on the concave end of its row, -0.0308 to -0.0434 m/s from X = -0.22 m's solution)."""
+    shows that the point's optimum may be a worse local one (docs/measurements.md)."""
     order = np.argsort(x)
     chord = set(order[below_chord(x[order], speed[order])])
     starts = []

@@ -126,10 +126,9 @@ class BSBProblem:
     max_wall_time)."""
 
     ASSEMBLIES = ("compiled", "expanded", "plain")
-    # the adaptive barrier from a primal-dual start too: measured on the single contact backward
-    # sweep, 2.7x fewer iterations for the neighbour starts than the monotone one (the same or larger
-    # values), and 4-8x fewer for retries from an optimum; the monotone one stays for a retry
-    # whose adaptive solve fails the check (it ends further inside the margins)
+    # the adaptive barrier from a primal-dual start too (fewer iterations, the same or larger values:
+    # docs/measurements.md); the monotone one stays for a retry whose adaptive solve fails the check
+    # (it ends further inside the margins)
     WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-6,
             "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.mu_init": 1e-4, "ipopt.mu_strategy": "adaptive"}
     MONOTONE = {"ipopt.mu_strategy": "monotone"}
@@ -169,10 +168,8 @@ class BSBProblem:
         self.retry_margins = retry_margins
         self.retry_bounds = self._bounds(*self._point_constraints(retry_margins)[1:]) if retry_margins else None
         self._per_tolerance = {}  # tolerances: the point bounds' change per tolerance of margin (local_retry_bounds)
-        # measured on the single contact row: SX (expand) 5x faster than MX; the adaptive barrier
-        # update 1.7x fewer iterations; warm starts with the neighbour's multipliers 2x fewer;
-        # MUMPS with the AMF ordering 1.3-1.5x less time per iteration than its automatic choice,
-        # without MC64's permuting scaling 1.4x less again (on 80 x 4, the same optima to 1e-4)
+        # SX, the adaptive barrier, MUMPS's AMF ordering without MC64's permuting scaling: each chosen
+        # on measurements (docs/measurements.md, Adopted)
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
                    "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6, "ipopt.mu_strategy": "adaptive",
                    "ipopt.mumps_pivot_order": 2, "ipopt.mumps_permuting_scaling": 0, **(ipopt_options or {})}
@@ -318,9 +315,9 @@ class BSBProblem:
     def _compiled_point_functions(self):
         """Compiled: the point constraints g(z); at a point with z = B c (`_z_of_controls`), the
         Jacobian of g in c and the upper triangle of the Hessian of lambda' g in c, so that the
-        NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (measured: half the
-        evaluation time of the products blockdiag(J_k) A and A' blockdiag(H_k) A). Common
-        subexpressions are eliminated first (a third fewer operations). Kept per process: the
+        NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (cheaper than the products
+        blockdiag(J_k) A and A' blockdiag(H_k) A: docs/measurements.md). Common subexpressions are
+        eliminated first. Kept per process: the
         NLPs of one job (its meshes and starts) share them. Also the sparsity of g's Jacobian and
         of the Hessian in z (for `_structural_products`)."""
         key = (self.point.serialize(), self.contact.mode, self.control_index.shape[1], self.local_basis[0].size)

@@ -130,9 +130,8 @@ def retry(problem: BSBProblem, optimum: dict, tolerances, attempt, attempts: lis
     more as its violation there, the margin that would just make up for the overshoot between the
     points were it unchanged (problem.local_retry_bounds); if that solution fails too, from it
     with its own violations added, at most LOCAL_RETRY_ROUNDS times. Violations between the
-    collocation points are local (measured: single contact X = -0.16 m backward, 2.57 tolerances,
-    one actuator limit in one of 80 intervals), so margins raised only there keep the optimum
-    (-0.3366 m/s from -0.3373, against -0.3238 inside the retry margins everywhere). Last, if no
+    collocation points are local, so margins raised only there keep the optimum
+    (docs/measurements.md#local-retry-margins). Last, if no
     local round passed, inside the retry margins everywhere (problem.retry_bounds), from the
     optimum. Every round is start 'retry'; one whose adaptive barrier solve returns no solution is
     solved again with the monotone barrier ('retry_monotone'). `attempt`, `attempts`: solve_point's."""

@@ -104,9 +104,8 @@ def state_rate_function(closed_loop: ca.Function, phase: Phase) -> ca.Function:
 
 class BufferedCall:
     """Repeated calls of a Function of dense vector inputs and one dense output through CasADi's
-    function buffer: about 1 us a call of a compiled function instead of some 25 us through
-    Function.__call__, whose argument and result conversions dominate a small function (measured
-    on the walker's closed loop; an ODE solver calls it some 10,000 times a step)."""
+    function buffer, without Function.__call__'s argument and result conversions, which dominate a
+    small function (an ODE solver calls the walker's closed loop some 10,000 times a step)."""
 
     def __init__(self, function: ca.Function):
         if function.n_out() != 1 or not function.sparsity_out(0).is_dense():
