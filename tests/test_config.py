@@ -154,3 +154,12 @@ def test_an_empty_row_list_is_refused_by_the_schema():
     config = _config_with(workspace__bsb_rows_m=[])
     with pytest.raises(Exception, match=r"\[\] should be non-empty"):
         validate(config, str(REPO / "workflow" / "schemas" / "config.schema.yaml"))
+
+
+def test_a_studys_row_off_the_grid_is_refused():
+    from exobalance.core import config_checks
+    config = copy.deepcopy(CONFIG)
+    config["bsb"]["rows_m"] = [0.95, 0.97]
+    with pytest.raises(config_checks.ConfigError, match=r"bsb.rows_m\[0\] \(the study's rows_m\) = 0.95: a BSB row "
+                                                        r"is a grid row"):
+        config_checks.check(config)

@@ -49,3 +49,13 @@ def test_a_study_point_is_the_grid_point_at_its_x_on_the_first_row_or_an_error()
     with pytest.raises(ValueError, match=r"key: com_x_m = 0 is no single contact grid point of the first BSB row "
                                          r"Y = 0.98 m inside bsb.x_window_m: those span X = 0.1 to 0.1 m"):
         study_point_index(com, {"mode": "single", "com_x_m": 0.0}, "key")
+
+
+def test_a_studys_row_without_single_contact_points_stops_and_one_without_double_contact_points_is_logged():
+    rows = {**WINDOW, "x_window_m": [-0.2, 0.2], "rows_m": [0.98, 1.02]}
+    with pytest.raises(ValueError, match=r"config bsb.rows_m \(the study's rows_m\): no grid point of any contact "
+                                         r"mode on the row Y = 1.02 m"):
+        bsb.check_window(SINGLE, rows, "single", print)
+    said = []
+    bsb.check_window(DOUBLE, rows, "double", said.append)
+    assert len(said) == 1 and "no double contact grid point on the row Y = 1.02 m" in said[0]

@@ -28,7 +28,7 @@ for study_name, variant_name in bsb_study.variants(config):  # before any job: e
         bsb_study.check_study(config, study_name)
         variant_cfg = bsb_study.variant_config(config, study_name, variant_name)
         validate(variant_cfg, "../schemas/config.schema.yaml")
-        config_checks.check(variant_cfg)
+        config_checks.check(bsb_study.study_setup(config, study_name, variant_name))
         tables = load_all(bsb_tables(variant_cfg))
         joint_actuator(tables, variant_cfg["bsb"]["actuator"], variant_cfg["actuator"]["gear_ratio_degree"])
     except TableError as err:

@@ -87,13 +87,21 @@ def row_points(grid: pd.DataFrame, bsb: dict) -> pd.DataFrame:
 
 
 def check_window(grid: pd.DataFrame, bsb: dict, mode: str, log) -> None:
-    """Before any NLP is built: every BSB row of this mode's workspace holds grid points inside
-    bsb.x_window_m. A single contact row without stops the run (ValueError naming the key and the
+    """Before any NLP is built: every BSB row of this mode's workspace (and every row of a study,
+    bsb.rows_m) holds grid points inside bsb.x_window_m. A single contact row without stops the run (ValueError naming the key and the
     row's X span: the double contact workspace lies inside the single contact one, so no mode has a
     point there); a double contact one is legitimate (that workspace is the narrower), so it is
     logged and the mode's tables have no points there."""
     low, high = bsb["x_window_m"]
-    for y, row in row_points(grid, bsb).groupby("com_y_m"):
+    points = row_points(grid, bsb)
+    for y in bsb.get("rows_m", []):  # a study's rows: each must hold points of the workspace
+        if not np.isclose(points["com_y_m"].to_numpy(float), y, atol=1e-9).any():
+            if mode == "single":
+                raise ValueError(f"config bsb.rows_m (the study's rows_m): no grid point of any contact mode on the "
+                                 f"row Y = {y:g} m")
+            log(f"bsb.rows_m (the study's rows_m): no {mode} contact grid point on the row Y = {y:g} m: its tables "
+                "have none there")
+    for y, row in points.groupby("com_y_m"):
         if row["com_x_m"].between(low, high).any():
             continue
         where = f"on the row Y = {y:g} m (the {mode} contact workspace's grid points there span X = " \

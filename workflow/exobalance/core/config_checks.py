@@ -19,6 +19,8 @@ def check(config: dict) -> None:
         raise ConfigError(f"bsb.x_window_m = {bsb['x_window_m']}: the window [min, max] needs min < max")
     for k, y in enumerate(config["workspace"]["bsb_rows_m"]):
         _on_grid(f"workspace.bsb_rows_m[{k}]", y, spacing, "a BSB row is a grid row")
+    for k, y in enumerate(bsb.get("rows_m", [])):  # a study's rows (bsb.study.study_setup)
+        _on_grid(f"bsb.rows_m[{k}] (the study's rows_m)", y, spacing, "a BSB row is a grid row")
     for k, point in enumerate(bsb["convergence"]["points"]):
         _on_grid(f"bsb.convergence.points[{k}].com_x_m", point["com_x_m"], spacing,
                  "a study point is a grid point of the first BSB row")
