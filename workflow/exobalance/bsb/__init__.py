@@ -25,10 +25,10 @@ from exobalance.bsb.solve import better_result, guarded_solve, solve_point
 from exobalance.bsb.starts import Start
 from exobalance.bsb.starts import table as start_table
 
-__all__ = ["Mesh", "Meshes", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points", "refine_row",
-           "row_starts", "sweep", "sweep_row",
-           "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "RESULT_COLUMNS", "SWEEP_COLUMNS",
-           "first_step_results", "first_step_table", "project", "refined_rows", "refined_trajectories",
-           "result_rows", "solution_mesh", "stored_final_configuration", "stored_solution", "trajectory_rows", "RefineNLPs",
-           "Setup", "check_window", "grid_points", "near_start_options", "refine_problems", "better_result", "guarded_solve",
-           "hard_time_limit", "solve_point", "Start", "start_table"]
+__all__ = ["Mesh", "Meshes", "below_chord", "continue_row", "from_tighter", "part_indices", "refine_points",
+           "refine_row", "row_starts", "sweep", "sweep_row",
+           "DIRECTIONS", "BSBProblem", "ContactLimits", "Margins", "closed_chain", "hard_time_limit",
+           "RESULT_COLUMNS", "SWEEP_COLUMNS", "first_step_results", "first_step_table", "project", "refined_rows",
+           "refined_trajectories", "result_rows", "solution_mesh", "stored_final_configuration", "stored_solution",
+           "trajectory_rows", "RefineNLPs", "Setup", "check_window", "grid_points", "near_start_options",
+           "refine_problems", "better_result", "guarded_solve", "solve_point", "Start", "start_table"]

@@ -47,13 +47,13 @@ import pandas as pd
 import yaml
 
 from exobalance import bsb
+from exobalance.bsb.mesh import MODES
 from exobalance.bsb.summary import balanced_ranges
 from exobalance.core import processes, provenance, tables
 
 RUNS = {"method": 2, "reference": 2, "baseline": 1}  # run: Snakemake's cores, or the baseline's worker processes
 REFERENCE_SOLVER = "mumps"  # the reference run's bsb.linear_solver
 TOLERANCE = 0.005  # the method's v_extreme may be this fraction below the reference's
-MODES = ("single", "double")
 SWEEPS = [(mode, direction) for mode in MODES for direction in ("forward", "backward")]
 
 

@@ -15,18 +15,18 @@ therefore solved twice more on the converged mesh, and the better checked soluti
 sweep solution projected there (least squares on the new collocation times), with a small monotone
 barrier so that IPOPT stays with that optimum instead of re-searching from the interior; and cold,
 from its static configuration with the sweep's adaptive barrier, which on the finer mesh can reach
-a better local optimum than the coarse one led to (docs/measurements.md). Beyond the ends of the refined range, the next point out is solved
-from its refined neighbour (continuation on the converged mesh), outwards until one is not
-balanced: the converged mesh may balance points the coarse one could not. The points beyond that
+a better local optimum than the coarse one led to (docs/measurements.md). Beyond the ends of the
+refined range, the next point out is solved from its refined neighbour (continuation on the
+converged mesh), outwards until one is not balanced: the converged mesh may balance points the coarse one could not. The points beyond that
 keep the sweep's outcome, on the sweep's mesh (`refined` False; their mesh columns say so): there
 the coarse mesh found nothing to refine, and a cold start on the converged mesh costs minutes.
 Last, a point whose d * v_extreme lies below the chord of its two neighbours' is solved again from
 each neighbour's refined solution, and (in the modes of bsb.refine.better_neighbour_modes) any
 other point from each neighbour whose d * v_extreme is larger, until no such start is left
 (`row_starts`): a boundary varies smoothly with x, and such a dip is a worse local optimum
-(docs/measurements.md, the chord pass). Each
-start carries the neighbour's multipliers, so it costs a warm solve; where one ends locally
-infeasible, the point is solved cold from each neighbour's solution.
+(docs/measurements.md, the chord pass). Each start carries the neighbour's multipliers, so it costs
+a warm solve; where one ends locally infeasible, the point is solved cold from each neighbour's
+solution.
 The first step (refine_points) is independent per point, so the pipeline runs it in parts (stage
 bsb_refine_points, first_step_table) and continues along each row from all parts (stage bsb_refine).
 """
@@ -95,8 +95,9 @@ def refine_points(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, poin
     they may be solved in any order or process): at every point the sweep balanced, from the sweep's
     solution ('sweep'), from the static configuration ('static') and, if nlps.rest_start, from rest
     in the configuration the sweep's solution ends in ('rest'), the best kept; None elsewhere.
-    sweep_rows, trajectories: the sweep's result and trajectories tables. The rest start is cold: the finer mesh's optimum near the sweep's end pose is often a better one
-    than the sweep's start, kept near its coarse path by the small barrier, reaches."""
+    sweep_rows, trajectories: the sweep's result and trajectories tables. The rest start is cold: the
+    finer mesh's optimum near the sweep's end pose is often a better one than the sweep's start,
+    kept near its coarse path by the small barrier, reaches."""
     results: list[dict | None] = [None] * len(points)
     for i in indices:
         x0 = stored_solution(nlps.near, sweep_rows, trajectories, direction_name, points[i])

@@ -317,9 +317,8 @@ class BSBProblem:
         Jacobian of g in c and the upper triangle of the Hessian of lambda' g in c, so that the
         NLP's Jacobian is a gather of their nonzeros and its Hessian a sum (cheaper than the products
         blockdiag(J_k) A and A' blockdiag(H_k) A: docs/measurements.md). Common subexpressions are
-        eliminated first. Kept per process: the
-        NLPs of one job (its meshes and starts) share them. Also the sparsity of g's Jacobian and
-        of the Hessian in z (for `_structural_products`)."""
+        eliminated first. Kept per process: the NLPs of one job (its meshes and starts) share them.
+        Also the sparsity of g's Jacobian and of the Hessian in z (for `_structural_products`)."""
         key = (self.point.serialize(), self.contact.mode, self.control_index.shape[1], self.local_basis[0].size)
         if key not in _COMPILED_POINT_FUNCTIONS:
             _COMPILED_POINT_FUNCTIONS[key] = self._compile_point_functions()

@@ -172,8 +172,9 @@ def _stored_rows(problem: BSBProblem, trajectories: pd.DataFrame, direction: str
 def solution_mesh(results: pd.DataFrame, direction: str, point) -> Mesh | None:
     """The mesh the solution at (direction, COM point) of a result table was solved on, from its
     row's columns (Mesh.of_row); None if the table has no row there."""
-    at = results[(results["direction"] == direction) & np.isclose(results["com_x_m"].astype(float), point[0])
-                 & np.isclose(results["com_y_m"].astype(float), point[1])]
+    results = float_keys(results)
+    at = results[(results["direction"] == direction) & np.isclose(results["com_x_m"], point[0])
+                 & np.isclose(results["com_y_m"], point[1])]
     return Mesh.of_row(at.iloc[0]) if len(at) else None
 
 

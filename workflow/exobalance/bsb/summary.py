@@ -215,19 +215,19 @@ def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float
     ours = summary.set_index(["mode", "quantity"])["value"]
     half = grid_spacing / 2
     rows = [comparison_row("bsb", f"single contact balanced X {side}", "m", ref[f"single_bsb_x_{side}"],
-                 ours[("single", f"balanced_x_{side}")], half, "grid points balanced in both directions")
+                           ours[("single", f"balanced_x_{side}")], half, "grid points balanced in both directions")
             for side in ("min", "max")]
     for mode in ("single", "double"):
         for side in ("min", "max"):
-            rows.append(comparison_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions", "N",
-                             ref["weight"], ours[(mode, f"final_vertical_reaction_{side}")], 0.05))
+            rows.append(comparison_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions",
+                                       "N", ref["weight"], ours[(mode, f"final_vertical_reaction_{side}")], 0.05))
     for side in ("min", "max"):
         gap = ours[("double", f"balanced_x_{side}")] - ours[("double", f"workspace_x_{side}")]
-        rows.append(comparison_row("bsb", f"double contact BSB X {side} minus workspace X {side} (paper: reaches it)", "m",
-                         0.0, gap, grid_spacing))
+        rows.append(comparison_row("bsb", f"double contact BSB X {side} minus workspace X {side} (paper: reaches it)",
+                                   "m", 0.0, gap, grid_spacing))
     outside = ours[("both", "double_outside_single_max")]
-    row = comparison_row("bsb", "double contact BSB beyond the single contact BSB, largest (paper: inside, <= 0)", "m/s", 0.0,
-               outside, 0.0)
+    row = comparison_row("bsb", "double contact BSB beyond the single contact BSB, largest (paper: inside, <= 0)",
+                         "m/s", 0.0, outside, 0.0)
     row["agrees"] = bool(outside <= 1e-6)
     rows.append(row)
     return pd.DataFrame(rows, columns=COLUMNS)

@@ -27,7 +27,7 @@ def model_rows(equivalent: pd.DataFrame, summary: pd.DataFrame, ref_equivalent: 
     ours = summary.set_index("quantity")["value"]
     rows = [comparison_row("model", "total mass", "kg", ref["total_mass"], ours["total_mass"], 0.05),
             comparison_row("model", "weight (= final vertical ground reaction at rest)", "N", ref["weight"],
-                 ours["weight"], 0.05)]
+                           ours["weight"], 0.05)]
     eq = equivalent.set_index("link")
     for r in ref_equivalent.sort_values("link").itertuples():
         name = f"link {r.link} ({eq.loc[r.link, 'body_part']})"
@@ -44,13 +44,15 @@ def bounds_rows(bounds: pd.DataFrame, ref_combined: pd.DataFrame, ref_dh: pd.Dat
     combined = bounds.drop_duplicates("anatomical_joint").set_index("anatomical_joint")
     for r in ref_combined.itertuples():
         rows.append(comparison_row("Table 3", f"combined {r.joint} min", "deg", r.min_deg,
-                         combined.loc[r.joint, "anatomical_min_deg"], 0.0))
+                                   combined.loc[r.joint, "anatomical_min_deg"], 0.0))
         rows.append(comparison_row("Table 3", f"combined {r.joint} max", "deg", r.max_deg,
-                         combined.loc[r.joint, "anatomical_max_deg"], 0.0))
+                                   combined.loc[r.joint, "anatomical_max_deg"], 0.0))
     b = bounds.set_index("dh_joint")
     for r in ref_dh.sort_values("dh_joint").itertuples():
-        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} lower", "deg", r.lower_deg, b.loc[r.dh_joint, "lower_deg"], 0.0))
-        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} upper", "deg", r.upper_deg, b.loc[r.dh_joint, "upper_deg"], 0.0))
+        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} lower", "deg", r.lower_deg,
+                                   b.loc[r.dh_joint, "lower_deg"], 0.0))
+        rows.append(comparison_row("Table 3", f"theta_{r.dh_joint} upper", "deg", r.upper_deg,
+                                   b.loc[r.dh_joint, "upper_deg"], 0.0))
     return rows
 
 
@@ -60,17 +62,17 @@ def actuator_rows(fit: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     coeffs = [f[f"c{k}"] for k in range(4)]
     note = "fit to the shipped table sampled from the published polynomial (Figure 2 data unpublished)"
     rows = [comparison_row("actuator", f"gear ratio c{k}", ref.loc[f"gear_ratio_c{k}", "unit"],
-                 ref.loc[f"gear_ratio_c{k}", "value"], coeffs[k], 0.005, note) for k in range(4)]
+                           ref.loc[f"gear_ratio_c{k}", "value"], coeffs[k], 0.005, note) for k in range(4)]
     value = ref["value"]
     rows += [
         comparison_row("actuator", "no-load speed omega_max", "rad/s", value["no_load_speed"], f["no_load_speed_radps"],
-             0.005, "3,340 rpm x 2 pi / 60"),
-        comparison_row("actuator", "gear ratio minimum over the data range", "1", value["gear_ratio_min"], f["ratio_min"],
-             0.5, f"at theta_A = {f['ratio_min_at_rad']:.3f} rad"),
-        comparison_row("actuator", "gear ratio maximum over the data range", "1", value["gear_ratio_max"], f["ratio_max"],
-             0.5, f"at theta_A = {f['ratio_max_at_rad']:.3f} rad"),
+                       0.005, "3,340 rpm x 2 pi / 60"),
+        comparison_row("actuator", "gear ratio minimum over the data range", "1", value["gear_ratio_min"],
+                       f["ratio_min"], 0.5, f"at theta_A = {f['ratio_min_at_rad']:.3f} rad"),
+        comparison_row("actuator", "gear ratio maximum over the data range", "1", value["gear_ratio_max"],
+                       f["ratio_max"], 0.5, f"at theta_A = {f['ratio_max_at_rad']:.3f} rad"),
         comparison_row("actuator", f"gear ratio at mid-stroke ({f['mid_stroke_rad']:g} rad)", "1",
-             value["gear_ratio_mid_stroke"], f["ratio_mid_stroke"], 0.5, "the paper: ~46"),
+                       value["gear_ratio_mid_stroke"], f["ratio_mid_stroke"], 0.5, "the paper: ~46"),
     ]
     return rows
 
@@ -123,7 +125,7 @@ def workspace_rows(xranges: dict, numbers: pd.DataFrame) -> list[dict]:
             match = _height_matching(sensitivity, column, paper)
             note = f"ours equals the paper's at Y = {match:.3f} m" if match == match else ""
             rows.append(comparison_row("workspace", f"{mode} contact workspace X {side} at Y = {y_row:g} m", "m", paper,
-                             at_row[column], 0.5 * 10 ** -decimals, note))
+                                       at_row[column], 0.5 * 10 ** -decimals, note))
     return rows
 
 
@@ -131,9 +133,9 @@ def gait_rows(checks: pd.DataFrame, numbers: pd.DataFrame) -> list[dict]:
     ref = numbers.set_index("quantity")["value"]
     ours = checks.set_index("quantity")["value"]
     return [comparison_row("gait", "walking speed", "m/s", ref["walking_speed"], ours["walking_speed"], 0.005,
-                 "generated gait: l_s / (transfer + swing)"),
-            comparison_row("gait", "mean COM height over the step", "m", ref["mean_com_height"], ours["mean_com_height"], 0.005,
-                 "generated gait: stance posture and trunk lean are assumptions (gait_waypoints.csv)")]
+                           "generated gait: l_s / (transfer + swing)"),
+            comparison_row("gait", "mean COM height over the step", "m", ref["mean_com_height"],
+                           ours["mean_com_height"], 0.005, "generated gait: stance posture and trunk lean are assumptions (gait_waypoints.csv)")]
 
 
 def actuator_design_rows(designs: pd.DataFrame, mass: pd.DataFrame, claims: pd.DataFrame) -> list[dict]:
@@ -148,16 +150,19 @@ def actuator_design_rows(designs: pd.DataFrame, mass: pd.DataFrame, claims: pd.D
             f"efficiency, {gen1['peak_output_torque_max_Nm']:.1f} Nm at {gen1['efficiency_max']:.1%}")
     return [
         comparison_row("paper 002 actuators", "Generation Zero peak output torque", "Nm", ref["gen0_peak_torque"],
-             gen0["peak_output_torque_max_Nm"], 0.5, spec),
+                       gen0["peak_output_torque_max_Nm"], 0.5, spec),
         comparison_row("paper 002 actuators", "Generation One theoretical peak output torque (upper efficiency)", "Nm",
-             ref["gen1_theoretical_peak_torque_min"], gen1["peak_output_torque_max_Nm"], 5.0, over),
+                       ref["gen1_theoretical_peak_torque_min"], gen1["peak_output_torque_max_Nm"], 5.0, over),
         comparison_row("paper 002 actuators", "Generation One usable peak torque", "Nm", ref["gen1_peak_torque"],
-             gen1["usable_peak_torque_Nm"], 0.5, "the stated structural / driver limit, below the theoretical peak"),
+                       gen1["usable_peak_torque_Nm"], 0.5,
+                       "the stated structural / driver limit, below the theoretical peak"),
         comparison_row("paper 002 actuators", "Generation One continuous torque", "Nm", ref["gen1_continuous_torque"],
-             gen1["continuous_torque_Nm"], 0.5, "stated (input); thermal limit, not derivable from the specs"),
+                       gen1["continuous_torque_Nm"], 0.5,
+                       "stated (input); thermal limit, not derivable from the specs"),
         comparison_row("paper 002 actuators", "Generation Two reflected inertia / Generation One", "1",
-             ref["gen2_reflected_inertia_ratio"], gen2["reflected_inertia_vs_gen1"], 0.05,
-             f"({gen2['transmission_ratio']:g} / {gen1['transmission_ratio']:g})^2, same rotor inertia assumed"),
-        comparison_row("paper 002 actuators", "Table 1 exoskeleton total mass", "kg", ref["exoskeleton_total_mass"], total,
-             0.005, "sum of the five components"),
+                       ref["gen2_reflected_inertia_ratio"], gen2["reflected_inertia_vs_gen1"], 0.05,
+                       f"({gen2['transmission_ratio']:g} / {gen1['transmission_ratio']:g})^2, "
+                       "same rotor inertia assumed"),
+        comparison_row("paper 002 actuators", "Table 1 exoskeleton total mass", "kg", ref["exoskeleton_total_mass"],
+                       total, 0.005, "sum of the five components"),
     ]

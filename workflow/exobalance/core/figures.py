@@ -8,7 +8,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-
 def actuator_limits(lla, angles, data_angles=None, data_ratios=None) -> plt.Figure:
     """Figure 3: the torque-velocity hexagon at several output angles, the hexagonal-base volume
     over the output range, and the gear ratio fit with its data (`lla`: an actuator.LLA)."""
