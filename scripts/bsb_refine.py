@@ -12,30 +12,30 @@ def main(smk):
     tables = stage.load_inputs(smk)
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    nlps = bsb.refine_problems(setup, config["bsb"], mode)
-    problem = nlps.near
+    solvers = bsb.refine_solvers(setup, config["bsb"], mode)
+    transcription = solvers.near.transcription
     points, _ = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     sweep_rows = pd.read_parquet(smk.input.results)
     first_step = pd.concat([pd.read_parquet(path) for path in smk.input.first_step], ignore_index=True)
     first_starts = pd.concat([pd.read_parquet(path) for path in smk.input.first_step_starts], ignore_index=True)
     first_results = bsb.first_step_results(first_step, first_starts, points)
     if "tighter_results" in smk.input.keys():  # a study's looser variant: from the tighter one's solutions
-        first_results = bsb.from_tighter(setup, nlps, points, direction, first_results,
+        first_results = bsb.from_tighter(setup, solvers, points, direction, first_results,
                                          pd.read_parquet(smk.input.tighter_results),
                                          pd.read_parquet(smk.input.tighter_trajectories), log=logging.info)
     frames, trajectories, starts = [], [], []
     for y in sorted(set(points[:, 1])):  # grid row by grid row, as the sweeps
         row = np.flatnonzero(points[:, 1] == y)
-        results = bsb.continue_row(setup, nlps, points[row], direction, [first_results[k] for k in row],
+        results = bsb.continue_row(setup, solvers, points[row], direction, [first_results[k] for k in row],
                                    log=logging.info)
-        frames.append(bsb.refined_rows(problem, points[row], direction, results, setup.check_points_per_interval,
+        frames.append(bsb.refined_rows(transcription, points[row], direction, results, setup.check_points_per_interval,
                                        sweep_rows))
-        trajectories.append(bsb.refined_trajectories(problem, points[row], direction, results))
-        starts.append(bsb.start_table("refinement", mode, direction, points[row], results, problem.mesh))
+        trajectories.append(bsb.refined_trajectories(transcription, points[row], direction, results))
+        starts.append(bsb.start_table("refinement", mode, direction, points[row], results, transcription.mesh))
     empty = points[:0], direction, []  # a window without points still gives (empty) tables
-    results = pd.concat(frames or [bsb.refined_rows(problem, *empty, 0, sweep_rows)], ignore_index=True)
-    trajectories = pd.concat(trajectories or [bsb.trajectory_rows(problem, *empty)], ignore_index=True)
-    starts = pd.concat(starts or [bsb.start_table("refinement", mode, direction, [], [], problem.mesh)],
+    results = pd.concat(frames or [bsb.refined_rows(transcription, *empty, 0, sweep_rows)], ignore_index=True)
+    trajectories = pd.concat(trajectories or [bsb.trajectory_rows(transcription, *empty)], ignore_index=True)
+    starts = pd.concat(starts or [bsb.start_table("refinement", mode, direction, [], [], transcription.mesh)],
                        ignore_index=True)
     stage.write_outputs(smk, tables={"results": results, "trajectories": trajectories, "starts": starts})
 

@@ -11,13 +11,13 @@ def main(smk):
     tables = stage.load_inputs(smk)
     config, mode, direction = smk.params.setup, smk.wildcards.mode, smk.wildcards.direction
     setup = bsb.Setup.from_config(tables, config)
-    nlps = bsb.refine_problems(setup, config["bsb"], mode)
+    solvers = bsb.refine_solvers(setup, config["bsb"], mode)
     points, reach = bsb.grid_points(pd.read_parquet(smk.input.grid), config["bsb"])
     sweep_rows = pd.read_parquet(smk.input.results)
     indices = bsb.part_indices(points, sweep_rows, config["bsb"]["refine"]["parts"], int(smk.wildcards.part))
-    results = bsb.refine_points(setup, nlps, sweep_rows, points, reach, direction,
+    results = bsb.refine_points(setup, solvers, sweep_rows, points, reach, direction,
                                 pd.read_parquet(smk.input.trajectories), indices, log=logging.info)
-    starts = bsb.start_table("refinement", mode, direction, points, results, nlps.near.mesh)
+    starts = bsb.start_table("refinement", mode, direction, points, results, solvers.near.mesh)
     stage.write_outputs(smk, tables={"results": bsb.first_step_table(points, results), "starts": starts})
 
 

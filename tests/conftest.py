@@ -19,18 +19,33 @@ SMALL = bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5)
 
 
 @pytest.fixture(scope="session")
-def parts(paper_tables, planar_chain, params, foot):
-    """(geometry, a single contact NLP on SMALL, the Pinocchio model with the foot points, contact)."""
+def robot(paper_tables, planar_chain, foot):
+    """The paper's robot with the LLA actuator and a friction coefficient of 0.8."""
     geometry = ws.ContactGeometry.from_table(foot, 90.0)
     _, lla = actuator.fit_table(paper_tables["gear_ratio_data"], paper_tables["lla_actuator"].iloc[0], 3, "shipped")
     joints = actuator.dh_joints(paper_tables["dh_joint_map"], paper_tables["lla_joint_map"],
                                 paper_tables["passive_torque"])
     limits = bsb.ContactLimits(0.8, geometry.heel_a, geometry.toe_b, geometry.patch_c)
+    return bsb.Robot(planar_chain, joints, lla, geometry, limits)
+
+
+def make_solver(robot, mode: str, mesh, options: dict | None = None, *, margins=None, retry_margins=None,
+                assembly: str = "compiled", linear_solver=None, limit_scales=None) -> bsb.Solver:
+    """IPOPT on the NLP of `mode` on `mesh` (MUMPS unless `linear_solver` is given)."""
+    transcription = bsb.Transcription(bsb.ModeConstraints(robot, mode, limit_scales), mesh, margins, retry_margins,
+                                      assembly)
+    return bsb.Solver(transcription, linear_solver, options)
+
+
+@pytest.fixture(scope="session")
+def parts(robot, planar_chain, params):
+    """(geometry, IPOPT on the single contact NLP on SMALL, the Pinocchio model with the foot points,
+    contact)."""
+    geometry = robot.geometry
     points = pinocchio_model.foot_points(geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c)
     pin_model = pinocchio_model.build_model(params, points)
     contact = ws.ContactKinematics(planar_chain, geometry, "single")
-    problem = bsb.BSBProblem(planar_chain, joints, lla, contact, geometry, limits, SMALL)
-    return geometry, problem, pin_model, contact
+    return geometry, make_solver(robot, "single", SMALL), pin_model, contact
 
 
 # the biped's seed state of docs/energy_shaping.md

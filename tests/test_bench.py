@@ -82,8 +82,9 @@ def test_balanced_ranges_span_the_balanced_points_of_each_row():
 def test_a_killed_baseline_resumes_where_it_stopped_and_other_settings_start_afresh(paper_tables, planar_chain,
                                                                                    tmp_path, monkeypatch):
     setup = bsb.Setup.from_config(paper_tables, CONFIG)
-    problem = setup.problem("single", bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3, grading=1.5))
-    reach = ws.COMReach(planar_chain, ws.ContactKinematics(planar_chain, setup.geometry, "single"))
+    problem = setup.solver(setup.transcription("single", bsb.Mesh(horizon=1.5, intervals=4, points_per_interval=3,
+                                                                 grading=1.5)))
+    reach = ws.COMReach(planar_chain, ws.ContactKinematics(planar_chain, setup.robot.geometry, "single"))
     points = np.array([[0.02, 0.98], [0.0, 0.98]])  # solved in the order of X: 0.0 first
     configurations = np.array([reach.solve(p, np.deg2rad([[0.0], [5.0], [-95.0], [-85.0], [-5.0], [0.0]]))
                                for p in points])

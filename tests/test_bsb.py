@@ -1,6 +1,7 @@
 """The BSB NLP: B-spline mesh, constraints on a known case (the static one),
 the independent Pinocchio check, and the three outcomes."""
 import copy
+import dataclasses
 import os
 import signal
 import time
@@ -8,7 +9,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import CONFIG, SMALL, TOLERANCES, toe_off_pose, upright_near
+from conftest import CONFIG, SMALL, TOLERANCES, make_solver, toe_off_pose, upright_near
 from exobalance import bsb
 from exobalance.bsb import check as bsb_check
 from exobalance.bsb import method as bsb_method
@@ -72,10 +73,10 @@ def test_static_trajectory_is_feasible_and_passes_the_check(parts, planar_chain,
     rest the ground carries the weight, 1,124.9 N."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(upright_near(planar_chain, contact, point))
-    g = np.asarray(problem.solver.get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
-    assert np.all(g >= problem.lbg - 1e-8) and np.all(g <= problem.ubg + 1e-8)
-    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    x = problem.transcription.static_start(upright_near(planar_chain, contact, point))
+    g = np.asarray(problem.instance("cold").get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
+    assert np.all(g >= problem.transcription.lbg - 1e-8) and np.all(g <= problem.transcription.ubg + 1e-8)
+    result = bsb_check.check(problem.transcription, pin_model, x, point, 10, TOLERANCES)
     assert result["max_violation"] <= 1.0
     assert result["v_check_mps"] == pytest.approx(0.0, abs=1e-12)
     assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)
@@ -85,11 +86,11 @@ def test_static_trajectory_is_feasible_and_passes_the_check(parts, planar_chain,
 def test_check_rejects_a_perturbed_solution(parts, planar_chain):
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(upright_near(planar_chain, contact, point))
+    x = problem.transcription.static_start(upright_near(planar_chain, contact, point))
     n = problem.mesh.n_control
     fast = x.copy()
     fast[1:n] += np.linspace(0, 0.6, n - 1)  # the stance ankle swings 0.6 rad: far too fast and far off
-    result = bsb_check.check(problem, pin_model, fast, point, 10, TOLERANCES)
+    result = bsb_check.check(problem.transcription, pin_model, fast, point, 10, TOLERANCES)
     assert result["max_violation"] > 1.0
     assert result["violations"]["final_rest"] > TOLERANCES.rate  # still moving at t_f
     assert result["violations"]["actuator_limit"] > TOLERANCES.actuator_fraction
@@ -104,8 +105,8 @@ def test_the_checks_body_point_heights_are_pinocchios_frame_placements(parts, mo
     pin_model = parts[2]
     rng = np.random.default_rng(3)
     Q = rng.uniform(-1.0, 1.0, size=(7, 6))
-    problem = _Stub(contact=_Stub(mode=mode), double=mode == "double")
-    *_, heights, metatarsal = bsb_check._pinocchio_along(problem, pin_model, Q, np.zeros_like(Q), np.zeros_like(Q),
+    constraints = _Stub(mode=mode, double=mode == "double")
+    *_, heights, metatarsal = bsb_check._pinocchio_along(constraints, pin_model, Q, np.zeros_like(Q), np.zeros_like(Q),
                                                         np.ones((len(Q), 3)))
     names = [f"link{k}_end" for k in range(1, 8)] + list(ws.CLEARANCE_FOOT_POINTS[mode])
     data = pin_model.createData()
@@ -122,9 +123,9 @@ def test_check_counts_a_nan_as_a_violation(parts, planar_chain):
     the check instead of being skipped where its values are NaN."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(upright_near(planar_chain, contact, point))
+    x = problem.transcription.static_start(upright_near(planar_chain, contact, point))
     x[problem.mesh.n_control + 2] = np.nan
-    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    result = bsb_check.check(problem.transcription, pin_model, x, point, 10, TOLERANCES)
     assert result["max_violation"] == np.inf
 
 
@@ -135,30 +136,30 @@ def test_a_swing_toe_below_the_ground_is_rejected(parts, planar_chain, params):
     geometry, problem, pin_model, contact = parts
     q = toe_off_pose(planar_chain, params, geometry, 0.9)
     point = np.asarray(planar_chain.com(q)).ravel()
-    x = problem.static_start(q)
-    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    x = problem.transcription.static_start(q)
+    result = bsb_check.check(problem.transcription, pin_model, x, point, 10, TOLERANCES)
     depth = geometry.patch_c * np.sin(0.9)
     assert result["violations"]["ground_clearance"] == pytest.approx(depth, abs=1e-9)
-    g = np.asarray(problem.solver.get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
-    assert (g - problem.lbg).min() == pytest.approx(-depth, abs=1e-9)
+    g = np.asarray(problem.instance("cold").get_function("nlp_g")(x, np.r_[point, 1.0])).ravel()
+    assert (g - problem.transcription.lbg).min() == pytest.approx(-depth, abs=1e-9)
 
 
 def test_objective_is_the_initial_com_velocity(parts, planar_chain):
     """The NLP's objective at a trajectory equals the COM X velocity at t = 0 that Pinocchio computes."""
     _, problem, pin_model, contact = parts
     point = (0.0, 0.98)
-    x = problem.static_start(upright_near(planar_chain, contact, point))
+    x = problem.transcription.static_start(upright_near(planar_chain, contact, point))
     rng = np.random.default_rng(0)
     x = x + rng.normal(0, 0.02, x.size)
-    f = float(problem.solver.get_function("nlp_f")(x, np.r_[point, 1.0]))
-    result = bsb_check.check(problem, pin_model, x, point, 10, TOLERANCES)
+    f = float(problem.instance("cold").get_function("nlp_f")(x, np.r_[point, 1.0]))
+    result = bsb_check.check(problem.transcription, pin_model, x, point, 10, TOLERANCES)
     assert -f == pytest.approx(result["v_check_mps"], abs=1e-10)
 
 
 def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, planar_chain):
     _, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
     forward = bsb.solve_point(problem, pin_model, point, 1.0, start, TOLERANCES, 10)
     assert forward["status"] in ("balanced", "solver_failure")
     if forward["status"] == "balanced":  # a maximum over trajectories includes standing still
@@ -166,17 +167,17 @@ def test_solving_the_static_point_gives_a_balanced_positive_extreme(parts, plana
         assert forward["check"]["max_violation"] <= 1.0
 
 
-def test_three_outcomes(parts, planar_chain):
+def test_three_outcomes(robot, parts, planar_chain):
     geometry, problem, pin_model, contact = parts
     reach = upright_near(planar_chain, contact, (0.0, 0.98))
     # a COM 1.5 m high is outside the workspace: locally infeasible from the start
-    far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.static_start(reach), None)],
+    far = bsb.solve_point(problem, pin_model, np.array([0.0, 1.5]), 1.0, [("static", problem.transcription.static_start(reach), None)],
                           TOLERANCES, 10)
     assert far["status"] == "no_balanced_state" and np.isnan(far["v_extreme_mps"])
     # one IPOPT iteration cannot solve it: a solver failure, recorded, not dropped
-    capped = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    capped = make_solver(robot, contact.mode, SMALL,
                             {"ipopt.max_iter": 1})
-    failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.static_start(reach), None)],
+    failed = bsb.solve_point(capped, pin_model, np.array([0.1, 0.98]), 1.0, [("static", capped.transcription.static_start(reach), None)],
                              TOLERANCES, 10)
     (attempt,) = failed["attempts"]
     assert failed["status"] == "solver_failure" and attempt["return_status"] == "Maximum_Iterations_Exceeded"
@@ -199,32 +200,31 @@ def test_coarse_mesh_optima_fail_the_check_and_are_recorded(parts, planar_chain)
         assert np.isnan(result["v_extreme_mps"])
 
 
-def test_local_retry_bounds_are_tighter_only_in_the_intervals_that_failed(parts, planar_chain):
+def test_local_retry_bounds_are_tighter_only_in_the_intervals_that_failed(robot, parts, planar_chain):
     """A local retry's bounds (problem.local_retry_bounds): at the collocation points of each knot
     interval with an extra margin (both its ends), every inequality is imposed that many tolerances
     more inside its limit, as an NLP built with those margins states it; elsewhere the nominal
     bounds; a two-sided row by at most a quarter of its range."""
     geometry, problem, _, contact = parts
-    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    retrying = make_solver(robot, contact.mode, SMALL,
                               margins=bsb.Margins.of(TOLERANCES, 1.0))
-    lower, upper = retrying.local_retry_bounds(np.array([0.0, 2.5, 0.0, 0.5]), TOLERANCES)
-    n_rows, n = len(retrying.lbg_point), SMALL.points_per_interval
-    n_boundary = len(retrying.lbg) - len(SMALL.collocation_times()) * n_rows
-    np.testing.assert_array_equal(lower[:n_boundary], retrying.lbg[:n_boundary])
+    lower, upper = retrying.transcription.local_retry_bounds(np.array([0.0, 2.5, 0.0, 0.5]), TOLERANCES)
+    n_rows, n = len(retrying.transcription.lbg_point), SMALL.points_per_interval
+    n_boundary = len(retrying.transcription.lbg) - len(SMALL.collocation_times()) * n_rows
+    np.testing.assert_array_equal(lower[:n_boundary], retrying.transcription.lbg[:n_boundary])
     at = lambda bounds: bounds[n_boundary:].reshape(-1, n_rows)  # one row per collocation point
     expected = {k: 1.0 + 2.5 for k in range(n, 2 * n + 1)} | {k: 1.0 + 0.5 for k in range(3 * n, 4 * n + 1)}
     for k in range(len(SMALL.collocation_times())):
         if k in expected:
-            built = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits,
-                                   SMALL, margins=bsb.Margins.of(TOLERANCES, expected[k]))
-            np.testing.assert_allclose(at(lower)[k], built.lbg_point, rtol=1e-12, atol=1e-15)
-            np.testing.assert_allclose(at(upper)[k], built.ubg_point, rtol=1e-12, atol=1e-15)
+            built = make_solver(robot, contact.mode, SMALL, margins=bsb.Margins.of(TOLERANCES, expected[k]))
+            np.testing.assert_allclose(at(lower)[k], built.transcription.lbg_point, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(at(upper)[k], built.transcription.ubg_point, rtol=1e-12, atol=1e-15)
         else:
-            np.testing.assert_array_equal(at(lower)[k], retrying.lbg_point)
-            np.testing.assert_array_equal(at(upper)[k], retrying.ubg_point)
+            np.testing.assert_array_equal(at(lower)[k], retrying.transcription.lbg_point)
+            np.testing.assert_array_equal(at(upper)[k], retrying.transcription.ubg_point)
     n_act = 6 * 3  # the usage rows, in [-1, 1]
     np.testing.assert_allclose(at(upper)[n][:n_act], 1.0 - 3.5 * TOLERANCES.actuator_fraction)
-    capped = retrying.local_retry_bounds(np.full(SMALL.intervals, 1e3), TOLERANCES)[1]
+    capped = retrying.transcription.local_retry_bounds(np.full(SMALL.intervals, 1e3), TOLERANCES)[1]
     np.testing.assert_allclose(at(capped)[0][:n_act], 0.99 - 1.98 / 4)  # a quarter of [-0.99, 0.99] from the top
 
 
@@ -235,11 +235,11 @@ def test_the_check_finds_the_knot_intervals_where_a_trajectory_violates(parts, p
     their largest is max_violation."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    x = problem.static_start(upright_near(planar_chain, contact, point))
-    assert bsb_check.check(problem, pin_model, x, point, 20, TOLERANCES)["max_violation"] <= 1.0
+    x = problem.transcription.static_start(upright_near(planar_chain, contact, point))
+    assert bsb_check.check(problem.transcription, pin_model, x, point, 20, TOLERANCES)["max_violation"] <= 1.0
     n, j, joint = SMALL.n_control, 2, 3
     x[joint * n + j] = planar_chain.params.upper[joint] + 3.0  # the curve reaches a part of it
-    result = bsb_check.check(problem, pin_model, x, point, 20, TOLERANCES)
+    result = bsb_check.check(problem.transcription, pin_model, x, point, 20, TOLERANCES)
     support = set(range(j - SMALL.degree, j + 1)) & set(range(SMALL.intervals))
     violating = set(np.flatnonzero(result["interval_violation"] > 1.0))
     assert violating and violating <= support
@@ -248,7 +248,7 @@ def test_the_check_finds_the_knot_intervals_where_a_trajectory_violates(parts, p
     assert len(result["interval_violation"]) == SMALL.intervals
 
 
-def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it_failed(parts, planar_chain):
+def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it_failed(robot, parts, planar_chain):
     """The optimum at X = 0.04 m forward on a 6 x 4 mesh fails the check between the points (3.2
     tolerances); it is solved again from itself (start 'retry') with the constraints of the knot
     intervals where it failed imposed as many tolerances more inside their limits as its violation
@@ -256,11 +256,11 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it
     and that solution passes the check, above the retry inside the retry margins everywhere."""
     geometry, problem, pin_model, contact = parts
     mesh, point = bsb.Mesh(1.5, 6, 4, 1.5), np.array([0.04, 0.98])
-    nlp = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, mesh,
+    nlp = make_solver(robot, contact.mode, mesh,
                          margins=bsb.Margins.of(TOLERANCES, 1.0), retry_margins=bsb.Margins.of(TOLERANCES, 3.0))
-    start = [("static", nlp.static_start(upright_near(planar_chain, contact, point)), None)]
+    start = [("static", nlp.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
     first_solve = nlp.solve(point, 1.0, start[0][1])
-    first_check = bsb_check.check(nlp, pin_model, first_solve["x"], point, 10, TOLERANCES)
+    first_check = bsb_check.check(nlp.transcription, pin_model, first_solve["x"], point, 10, TOLERANCES)
     assert first_check["max_violation"] > 2.0
     result = bsb.solve_point(nlp, pin_model, point, 1.0, start, TOLERANCES, 10)
     first, retry = result["attempts"]
@@ -268,25 +268,25 @@ def test_an_optimum_that_fails_the_check_is_retried_with_larger_margins_where_it
     assert (retry["start"], retry["return_status"], retry["passed"]) == ("retry", "Solve_Succeeded", True)
     assert result["status"] == "balanced" and result["best_start"] == "retry"
     violation = first_check["interval_violation"]
-    local = nlp.local_retry_bounds(np.where(violation > 1.0, violation, 0.0), TOLERANCES)
+    local = nlp.transcription.local_retry_bounds(np.where(violation > 1.0, violation, 0.0), TOLERANCES)
     for bounds, expected in zip(result["bounds"], local):
         np.testing.assert_array_equal(bounds, expected)
-    tighter = result["bounds"][1] < nlp.ubg
+    tighter = result["bounds"][1] < nlp.transcription.ubg
     assert tighter.any() and not tighter.all()
-    everywhere = nlp.solve(point, 1.0, first_solve["x"], first_solve["multipliers"], nlp.retry_bounds)
+    everywhere = nlp.solve(point, 1.0, first_solve["x"], first_solve["multipliers"], nlp.transcription.retry_bounds)
     assert everywhere["success"] and result["v_extreme_mps"] > everywhere["v"] > 0
     assert result["v_extreme_mps"] <= first["v_mps"]  # tighter bounds, a smaller boundary
 
 
-def test_a_gross_violation_is_retried_inside_the_retry_margins_everywhere(parts, planar_chain):
+def test_a_gross_violation_is_retried_inside_the_retry_margins_everywhere(robot, parts, planar_chain):
     """The coarse mesh's optimum at X = 0.00 m backward fails the check by 113 tolerances: margins
     that large in the intervals where it failed leave no feasible trajectory (IPOPT reports that,
     with either barrier), so it is retried last inside the retry margins everywhere (here 15
     tolerances), whose solution passes; every start is recorded, the first solve as without retry."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
-    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    start = [("static", problem.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
+    retrying = make_solver(robot, contact.mode, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     plain = bsb.solve_point(problem, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert plain["status"] == "solver_failure" and plain["check"]["max_violation"] > 100
@@ -300,19 +300,19 @@ def test_a_gross_violation_is_retried_inside_the_retry_margins_everywhere(parts,
     assert everywhere["start"] == "retry" and everywhere["passed"] and everywhere["solve_s"] > 0
     assert result["status"] == "balanced" and result["best_start"] == "retry"
     assert result["v_extreme_mps"] == pytest.approx(everywhere["v_mps"], abs=1e-12)
-    assert all(np.array_equal(a, b) for a, b in zip(result["bounds"], retrying.retry_bounds))
+    assert all(np.array_equal(a, b) for a, b in zip(result["bounds"], retrying.transcription.retry_bounds))
     assert -result["v_extreme_mps"] <= -plain["check"]["v_check_mps"] + 1e-6
 
 
-def test_a_retry_that_returns_no_solution_is_solved_again_with_the_monotone_barrier(parts, planar_chain,
+def test_a_retry_that_returns_no_solution_is_solved_again_with_the_monotone_barrier(robot, parts, planar_chain,
                                                                                      monkeypatch):
     """A retry's primal-dual solve uses the adaptive barrier; where it returns no solution (here:
     made to fail), the same round is solved once more with the monotone barrier (start
     'retry_monotone') inside the same bounds, whose solution passes; every start is recorded."""
     geometry, problem, pin_model, contact = parts
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
-    retrying = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    start = [("static", problem.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
+    retrying = make_solver(robot, contact.mode, SMALL,
                               retry_margins=bsb.Margins.of(TOLERANCES, 15.0))
     solve, calls = retrying.solve, []
 
@@ -356,18 +356,18 @@ def test_closed_chain_matches_the_workspace_loop_closure_and_pins_the_trailing_f
     assert checked >= 10
 
 
-def test_double_contact_static_trajectory_is_feasible(parts, planar_chain, params):
+def test_double_contact_static_trajectory_is_feasible(robot, parts, planar_chain, params):
     geometry, problem, pin_model, _ = parts
     contact = ws.ContactKinematics(planar_chain, geometry, "double")
-    double = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL)
+    double = make_solver(robot, contact.mode, SMALL)
     reach = ws.COMReach(planar_chain, contact)
     seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
     q = reach.solve(np.array([-0.02, 0.98]), seed)
     assert q is not None
-    x = double.static_start(q)
-    g = np.asarray(double.solver.get_function("nlp_g")(x, np.r_[-0.02, 0.98, 1.0])).ravel()
-    assert np.all(g >= double.lbg - 1e-8) and np.all(g <= double.ubg + 1e-8)
-    result = bsb_check.check(double, pin_model, x, (-0.02, 0.98), 10, TOLERANCES)
+    x = double.transcription.static_start(q)
+    g = np.asarray(double.instance("cold").get_function("nlp_g")(x, np.r_[-0.02, 0.98, 1.0])).ravel()
+    assert np.all(g >= double.transcription.lbg - 1e-8) and np.all(g <= double.transcription.ubg + 1e-8)
+    result = bsb_check.check(double.transcription, pin_model, x, (-0.02, 0.98), 10, TOLERANCES)
     assert result["max_violation"] <= 1e-6
     assert result["final_vertical_reaction_N"] == pytest.approx(params.weight, rel=1e-9)
 
@@ -378,7 +378,7 @@ def _three_points_of_a_row(planar_chain, contact):
     return points, np.array([upright_near(planar_chain, contact, p) for p in points])
 
 
-def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_on(parts, planar_chain, monkeypatch):
+def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_on(robot, parts, planar_chain, monkeypatch):
     """Resilience: one NLP that raises and one that hits the per-solve wall time limit are kept as
     solver failures with their reason; every other point of the sweep is still solved."""
     geometry, problem, pin_model, contact = parts
@@ -396,9 +396,9 @@ def test_a_crashing_or_timed_out_solve_is_a_recorded_failure_and_the_sweep_goes_
     assert results[1]["status"] == "solver_failure" and "simulated crash" in _statuses(results[1])
     assert all("Solve_Succeeded" in _statuses(results[k]) for k in (0, 2))
     monkeypatch.undo()
-    slow = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    slow = make_solver(robot, contact.mode, SMALL,
                           {"ipopt.max_wall_time": 1e-3})
-    timed_out = bsb.solve_point(slow, pin_model, points[0], 1.0, [("static", slow.static_start(reach[0]), None)],
+    timed_out = bsb.solve_point(slow, pin_model, points[0], 1.0, [("static", slow.transcription.static_start(reach[0]), None)],
                                 TOLERANCES, 10)
     assert timed_out["status"] == "solver_failure"
     assert "Maximum_WallTime_Exceeded" in _statuses(timed_out)
@@ -446,7 +446,7 @@ def test_a_solve_dies_with_the_process_that_started_it(parts, planar_chain, monk
     job = os.fork()
     if job == 0:  # the job process: starts the solve and waits for it
         try:
-            bsb.guarded_solve(problem, points[0], 1.0, problem.static_start(reach[0]), None, False)
+            bsb.guarded_solve(problem, points[0], 1.0, problem.transcription.static_start(reach[0]), None, False)
         finally:
             os._exit(0)
     deadline = time.perf_counter() + 30
@@ -475,56 +475,56 @@ def test_result_rows_keep_every_point_with_its_mesh(parts, planar_chain):
     points = np.array([[0.0, 0.98], [0.0, 1.5]])
     reach = np.array([upright_near(planar_chain, contact, points[0])] * 2)
     results = bsb.sweep_row(problem, pin_model, points, reach, 1.0, TOLERANCES, 10, continuation=False)
-    table = bsb.result_rows(problem, points, "forward", results, 10)
-    assert list(table.columns) == bsb.RESULT_COLUMNS + list(sensitivity_columns(problem).values()) and len(table) == 2
+    table = bsb.result_rows(problem.transcription, points, "forward", results, 10)
+    assert list(table.columns) == bsb.RESULT_COLUMNS + list(sensitivity_columns(problem.transcription).values()) and len(table) == 2
     assert table.loc[1, "status"] == "no_balanced_state" and np.isnan(table.loc[1, "v_extreme_mps"])
     assert (table["intervals"] == SMALL.intervals).all() and (table["horizon_s"] == SMALL.horizon).all()
-    trajectories = bsb.trajectory_rows(problem, points, "forward", results)
+    trajectories = bsb.trajectory_rows(problem.transcription, points, "forward", results)
     kept = trajectories.groupby("com_y_m").size()
     assert set(kept.index) <= {0.98} and (kept == len(SMALL.collocation_times())).all()
 
 
-def test_margins_move_every_inequality_inside_its_limit(parts, planar_chain):
+def test_margins_move_every_inequality_inside_its_limit(robot, parts, planar_chain):
     geometry, problem, _, contact = parts
     margins = bsb.Margins(actuator_fraction=0.01, angle_rad=1e-3, force_N=1.0, moment_Nm=1.0, length_m=1e-3)
-    tight = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
+    tight = make_solver(robot, contact.mode, SMALL,
                            margins=margins)
     n_act = 6 * 3  # speed, load and their sum per joint, each in [-1, 1]
-    np.testing.assert_allclose(tight.ubg_point[:n_act], 0.99)
-    np.testing.assert_allclose(tight.lbg_point[:n_act], -0.99)
-    np.testing.assert_allclose(tight.ubg_point[n_act:n_act + 5] * problem.weight, [-1, -1, -1, -1, -1])
-    np.testing.assert_allclose(tight.lbg_point[n_act + 5:], 1e-3)
-    np.testing.assert_allclose(problem.ubg_point[:n_act], 1.0)
-    np.testing.assert_allclose(problem.ubg_point[n_act:n_act + 5], 0.0)
+    np.testing.assert_allclose(tight.transcription.ubg_point[:n_act], 0.99)
+    np.testing.assert_allclose(tight.transcription.lbg_point[:n_act], -0.99)
+    np.testing.assert_allclose(tight.transcription.ubg_point[n_act:n_act + 5] * problem.transcription.constraints.weight, [-1, -1, -1, -1, -1])
+    np.testing.assert_allclose(tight.transcription.lbg_point[n_act + 5:], 1e-3)
+    np.testing.assert_allclose(problem.transcription.ubg_point[:n_act], 1.0)
+    np.testing.assert_allclose(problem.transcription.ubg_point[n_act:n_act + 5], 0.0)
     assert bsb.Margins.of(TOLERANCES, 0.5).force_N == 0.5
 
 
 @pytest.mark.parametrize("mode", ["single", "double"])
-def test_compiled_derivatives_equal_casadis_automatic_ones(parts, planar_chain, mode):
+def test_compiled_derivatives_equal_casadis_automatic_ones(robot, parts, planar_chain, mode):
     """The pipeline's NLP (compiled point derivatives in the control values, gathered and summed) against the same NLP
     differentiated by CasADi (expanded to SX): constraints, Jacobian and Hessian of the Lagrangian
     at random points, multipliers and both directions."""
     geometry, problem, _, _ = parts
     contact = ws.ContactKinematics(planar_chain, geometry, mode)
-    built = {assembly: bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits,
-                                      SMALL, assembly=assembly) for assembly in ("compiled", "expanded")}
+    built = {assembly: make_solver(robot, contact.mode, SMALL, assembly=assembly) for assembly in ("compiled", "expanded")}
     rng = np.random.default_rng(3)
     compiled, reference = built["compiled"], built["expanded"]
     for direction in (1.0, -1.0):
-        x = rng.uniform(compiled.lbx, compiled.ubx) if mode == "single" else np.r_[
-            rng.uniform(compiled.lbx[: 4 * SMALL.n_control], compiled.ubx[: 4 * SMALL.n_control]),
+        bounds = compiled.transcription
+        x = rng.uniform(bounds.lbx, bounds.ubx) if mode == "single" else np.r_[
+            rng.uniform(bounds.lbx[: 4 * SMALL.n_control], bounds.ubx[: 4 * SMALL.n_control]),
             rng.normal(0, 300, 3 * SMALL.n_control)]
-        p, lam_f, lam_g = np.r_[0.05, 0.97, direction], rng.normal(), rng.normal(size=len(compiled.lbg))
+        p, lam_f, lam_g = np.r_[0.05, 0.97, direction], rng.normal(), rng.normal(size=len(compiled.transcription.lbg))
         values = {}
         for name, nlp in built.items():
-            jac = nlp.solver.get_function("nlp_jac_g")(x, p)
-            hess = nlp.solver.get_function("nlp_hess_l")(x, p, lam_f, lam_g)
+            jac = nlp.instance("cold").get_function("nlp_jac_g")(x, p)
+            hess = nlp.instance("cold").get_function("nlp_hess_l")(x, p, lam_f, lam_g)
             values[name] = [np.asarray(jac[0]).ravel(), np.asarray(jac[1].full()), np.triu(hess.full())]
         for ours, theirs in zip(values["compiled"], values["expanded"]):
             assert np.all(np.isfinite(theirs))
             np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9 * np.abs(theirs).max())
     for name in ("nlp_jac_g", "nlp_hess_l"):  # the same sparse structure: nothing densified
-        function = [nlp.solver.get_function(name) for nlp in (compiled, reference)]
+        function = [nlp.instance("cold").get_function(name) for nlp in (compiled, reference)]
         nnz = [f.sparsity_out(f.n_out() - 1).nnz() for f in function]
         assert nnz[0] == nnz[1]
 
@@ -534,20 +534,20 @@ ON_SMALL = pd.DataFrame({"direction": ["backward"], "com_x_m": [-0.02], "com_y_m
                          "grading": [SMALL.grading]})  # a result row of a solution on SMALL
 
 
-def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
+def test_a_stored_solution_is_recovered_exactly(robot, parts, planar_chain, params):
     """bsb.stored_solution (the refinement's and the convergence study's start) recovers a solution's decision variables from its stored
     trajectory rows (DH angles and trailing wrench at the collocation times)."""
     geometry, problem, _, contact = parts
     rng = np.random.default_rng(3)
     q = upright_near(planar_chain, contact, (0.0, 0.98))
-    single_x = problem.static_start(q) + rng.normal(0, 0.02, problem.n_x)
+    single_x = problem.transcription.static_start(q) + rng.normal(0, 0.02, problem.transcription.n_x)
     double_contact = ws.ContactKinematics(planar_chain, geometry, "double")
-    double = bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, double_contact, geometry, problem.limits, SMALL)
+    double = make_solver(robot, double_contact.mode, SMALL)
     seed = ws.close_double_loop(planar_chain, geometry, np.array([[0.05], [0.0], [-1.88]]), np.array([0.5]))[0]
     q_double = ws.COMReach(planar_chain, double_contact).solve(np.array([-0.02, 0.98]), seed)
-    double_x = double.static_start(q_double) + np.r_[rng.normal(0, 0.002, 4 * SMALL.n_control),
+    double_x = double.transcription.static_start(q_double) + np.r_[rng.normal(0, 0.002, 4 * SMALL.n_control),
                                                      rng.normal(0, 20.0, 3 * SMALL.n_control)]
-    for prob, x in ((problem, single_x), (double, double_x)):
+    for prob, x in ((problem.transcription, single_x), (double.transcription, double_x)):
         result = {"x": x, "status": "balanced"}
         rows = bsb.trajectory_rows(prob, np.array([[-0.02, 0.98]]), "backward", [result])
         assert rows.notna().all().all()  # (a near-straight trailing knee: small perturbations keep the loop closed)
@@ -557,8 +557,8 @@ def test_a_stored_solution_is_recovered_exactly(parts, planar_chain, params):
         assert bsb.stored_solution(prob, ON_SMALL, rows, "forward", (-0.02, 0.98)) is None
         assert bsb.stored_solution(prob, ON_SMALL, rows, "backward", (-0.02, 1.0)) is None
         assert bsb.stored_solution(prob, ON_SMALL.iloc[:0], rows, "backward", (-0.02, 0.98)) is None  # no result row
-    nothing_kept = bsb.trajectory_rows(problem, np.array([[-0.02, 0.98]]), "backward", [{"x": None}])
-    assert bsb.stored_solution(problem, ON_SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
+    nothing_kept = bsb.trajectory_rows(problem.transcription, np.array([[-0.02, 0.98]]), "backward", [{"x": None}])
+    assert bsb.stored_solution(problem.transcription, ON_SMALL, nothing_kept, "backward", (-0.02, 0.98)) is None
 
 
 def test_a_stored_solutions_mesh_is_its_result_rows():
@@ -594,24 +594,24 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     setup = bsb.Setup.from_config(paper_tables, config)
     points = np.array([[0.0, 0.98], [0.6, 0.98], [1.0, 0.98]])  # the last two: far in front of the foot
     reach = np.array([upright_near(planar_chain, contact, points[0])] * 3)
-    sweep_problem = setup.problem("single", SWEEP)
+    sweep_problem = setup.solver(setup.transcription("single", SWEEP))
     sweep_results, sweep_rows = bsb.sweep(setup, sweep_problem, points, reach, "forward")
     assert list(sweep_rows["status"]) == ["balanced", "no_balanced_state", "no_balanced_state"]
-    trajectories = bsb.trajectory_rows(sweep_problem, points, "forward", sweep_results)
-    nlps = bsb.refine_problems(setup, config["bsb"], "single")
-    problem = nlps.near
+    trajectories = bsb.trajectory_rows(sweep_problem.transcription, points, "forward", sweep_results)
+    nlps = bsb.refine_solvers(setup, config["bsb"], "single")
+    problem = nlps.near.transcription
     results = bsb.refine_row(setup, nlps, sweep_rows, points, reach, "forward", trajectories)
     kinds = [a["start"] for a in results[0]["attempts"]]
     assert kinds[0] == "sweep" and {"static", "rest"} <= set(kinds)  # the paper config: single contact's rest start
     assert nlps.better_neighbour  # and its better-neighbour starts
     assert results[0]["status"] == "balanced" and results[0]["check"]["max_violation"] <= 1.0
-    static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.static_start(reach[0]), None)],
+    static = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("static", nlps.cold.transcription.static_start(reach[0]), None)],
                              setup.tolerances, 20)
     assert static["status"] == "balanced" and results[0]["v_extreme_mps"] >= static["v_extreme_mps"] - 1e-9
     end = bsb.stored_final_configuration(problem, trajectories, "forward", points[0])
-    np.testing.assert_allclose(end, sweep_problem.states(sweep_results[0]["x"], np.array([SWEEP.horizon]))[0][-1],
+    np.testing.assert_allclose(end, sweep_problem.transcription.states(sweep_results[0]["x"], np.array([SWEEP.horizon]))[0][-1],
                                atol=1e-12)  # the sweep optimum's state at t_f
-    rest = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("rest", nlps.cold.static_start(end), None)],
+    rest = bsb.solve_point(nlps.cold, setup.pin_model, points[0], 1.0, [("rest", nlps.cold.transcription.static_start(end), None)],
                            setup.tolerances, 20)
     assert rest["status"] == "balanced" and results[0]["v_extreme_mps"] >= rest["v_extreme_mps"] - 1e-9
     assert results[1]["attempts"][0]["start"] == "neighbour" and results[1]["status"] == "no_balanced_state"
@@ -631,14 +631,14 @@ def test_the_refinement_starts_from_the_sweeps_solutions_and_extends_outwards(pa
     if refined != SWEEP:
         return
     assert results[0]["v_extreme_mps"] == pytest.approx(sweep_rows.loc[0, "v_extreme_mps"], rel=1e-4)
-    solve = problem.solve  # a sweep start that crashes: recorded, the static start's result stands
+    solve = nlps.near.solve  # a sweep start that crashes: recorded, the static start's result stands
 
     def crash_from_the_sweep_start(point, direction, x0, *args):
         if np.allclose(x0, results[0]["x"], atol=1e-8):
             raise RuntimeError("crash")
         return solve(point, direction, x0, *args)
 
-    monkeypatch.setattr(problem, "solve", crash_from_the_sweep_start)
+    monkeypatch.setattr(nlps.near, "solve", crash_from_the_sweep_start)
     fallback = bsb.refine_row(setup, nlps, sweep_rows.iloc[:1], points[:1], reach[:1], "forward",
                                      bsb.trajectory_rows(problem, points[:1], "forward", results[:1]))[0]
     crashed = fallback["attempts"][0]
@@ -671,10 +671,11 @@ def _refine_stubbed_row(monkeypatch, solve_point, n: int) -> list:
     cold NLPs are stubs named 'near' and 'cold'."""
     monkeypatch.setattr(bsb_method, "solve_point", solve_point)
     monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([round(point[0] / 0.02)]))
-    near, cold = (_Stub(name=name, static_start=lambda reach: np.array([-1])) for name in ("near", "cold"))
+    near, cold = (_Stub(name=name, transcription=_Stub(static_start=lambda reach: np.array([-1])))
+                  for name in ("near", "cold"))
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
-    return bsb.refine_row(setup, bsb.RefineNLPs(near, cold), None, points, np.zeros(n), "forward", None)
+    return bsb.refine_row(setup, bsb.RefineSolvers(near, cold), None, points, np.zeros(n), "forward", None)
 
 
 @pytest.mark.parametrize("gain", [True, False])
@@ -738,11 +739,11 @@ def test_the_rest_start_solves_from_rest_where_the_sweeps_optimum_ends_and_count
     monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point: np.array([0.0]))
     monkeypatch.setattr(bsb_method, "stored_final_configuration",
                         lambda problem, traj, d, point: np.array([100.0 + round(point[0] / 0.02)]))
-    problem = _Stub(static_start=lambda q: np.array([q[0] + 0.5]))  # marks the configuration it starts at
+    problem = _Stub(transcription=_Stub(static_start=lambda q: np.array([q[0] + 0.5])))  # marks its configuration
     setup = _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(3)])
     reach = np.array([[10.0 + i] for i in range(3)])
-    results = bsb.refine_points(setup, bsb.RefineNLPs(problem, problem, rest_start=True), None,
+    results = bsb.refine_points(setup, bsb.RefineSolvers(problem, problem, rest_start=True), None,
                                        points, reach, "forward", None, range(3))
     assert calls == [c for i in range(3) for c in (("sweep", i, 0.0), ("static", i, 10.5 + i), ("rest", i, 100.5 + i))]
     assert [r["best_start"] for r in results] == ["sweep", "rest", "sweep"]
@@ -839,9 +840,9 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
     monkeypatch.setattr(bsb_method, "solve_point", solve_point)
     monkeypatch.setattr(bsb_method, "stored_solution", lambda problem, mesh, traj, d, point:
                         solutions[round(point[0] / 0.02)] if sweep_status[round(point[0] / 0.02)] == "balanced" else None)
-    problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, contact=_Stub(mode="single"), double=False,
-                    limit_names=["friction"])
-    nlps, setup = bsb.RefineNLPs(problem, problem), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
+    problem = _Stub(static_start=lambda reach: np.zeros(5), mesh=SWEEP, mode="single", double=False,
+                    constraints=_Stub(limit_names=["friction"]))
+    nlps, setup = bsb.RefineSolvers(*[_Stub(transcription=problem, mesh=SWEEP)] * 2), _Stub(pin_model=None, tolerances=None, check_points_per_interval=20)
     points = np.array([[0.02 * i, 1.0] for i in range(n)])
     sweep_rows = pd.DataFrame({"com_x_m": points[:, 0], "com_y_m": points[:, 1], "status": sweep_status,
                                **{c: 0 for c in bsb.RESULT_COLUMNS + bsb.SWEEP_COLUMNS
@@ -879,19 +880,18 @@ def test_the_refinement_in_parts_gives_the_one_process_results(monkeypatch, tmp_
         bsb.first_step_results(first_step, first_starts, points[1:])
 
 
-def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actuator(parts, planar_chain):
+def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actuator(robot, parts, planar_chain):
     """No actuator limits is looser than the LLA: its NLP has exactly the 3 usage rows per joint
     fewer, the LLA's certified optimum (X = 0.00 m backward, through the retry of the test above)
     passes its check with the same v (a candidate, not solved), and a solve from it ends no lower."""
     from types import SimpleNamespace
     geometry, problem, pin_model, contact = parts
     margins = bsb.Margins.of(TOLERANCES, 15.0)
-    tight_nlp, free = (bsb.BSBProblem(planar_chain, problem.joints, model, contact, geometry, problem.limits, SMALL,
-                                      retry_margins=margins)
-                       for model in (problem.actuator, actuator.NoActuatorLimits()))
-    assert len(tight_nlp.lbg_point) - len(free.lbg_point) == 3 * len(problem.joints)
+    tight_nlp, free = (make_solver(dataclasses.replace(robot, actuator=model), "single", SMALL, retry_margins=margins)
+                       for model in (robot.actuator, actuator.NoActuatorLimits()))
+    assert len(tight_nlp.transcription.lbg_point) - len(free.transcription.lbg_point) == 3 * len(robot.joints)
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
     tight = bsb.solve_point(tight_nlp, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert tight["status"] == "balanced"
     setup = SimpleNamespace(pin_model=pin_model, check_points_per_interval=10, tolerances=TOLERANCES)
@@ -904,7 +904,7 @@ def test_the_tighter_optimum_is_a_certified_candidate_and_start_of_a_looser_actu
 
 
 @pytest.mark.slow
-def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts, planar_chain):
+def test_limit_sensitivities_from_the_multipliers_match_finite_differences(robot, parts, planar_chain):
     """d v_extreme / d ln(limit) by the envelope theorem (the optimum's multipliers, no extra solve)
     against central differences of re-solves with the limit scaled by 1 +- 1 % (X = 0.00 m
     backward, balanced through the retry: its NLP's bounds), for the limits that bind most, and
@@ -913,16 +913,15 @@ def test_limit_sensitivities_from_the_multipliers_match_finite_differences(parts
     margins = bsb.Margins.of(TOLERANCES, 15.0)
 
     def nlp(**scales):
-        return bsb.BSBProblem(planar_chain, problem.joints, problem.actuator, contact, geometry, problem.limits, SMALL,
-                              retry_margins=margins, limit_scales=scales)
+        return make_solver(robot, contact.mode, SMALL, retry_margins=margins, limit_scales=scales)
 
     point = np.array([0.0, 0.98])
-    start = [("static", problem.static_start(upright_near(planar_chain, contact, point)), None)]
+    start = [("static", problem.transcription.static_start(upright_near(planar_chain, contact, point)), None)]
     nominal = nlp()
     result = bsb.solve_point(nominal, pin_model, point, -1.0, start, TOLERANCES, 10)
     assert result["status"] == "balanced" and result["best_start"] == "retry"
     sensitivity = result["limit_sensitivity"]
-    assert set(sensitivity) == set(nominal.limit_names)
+    assert set(sensitivity) == set(nominal.transcription.constraints.limit_names)
     ranked = sorted(sensitivity, key=lambda name: -abs(sensitivity[name]))
     assert abs(sensitivity[ranked[0]]) > 1e-3  # something binds
     for name in [*ranked[:3], ranked[-1]]:

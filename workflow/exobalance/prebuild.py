@@ -45,8 +45,8 @@ def nlp_modes(setup: dict, wildcards: dict) -> list[str]:
 
 def compile_bsb(tables: dict, setup: dict, mode: str) -> None:
     """The point functions of `mode`'s NLP and its linear solver: building the NLP compiles them."""
-    nlps = bsb.Setup.from_config(tables, setup)
-    nlps.problem(mode, nlps.meshes.sweep)
+    run = bsb.Setup.from_config(tables, setup)
+    run.solver(run.transcription(mode, run.meshes.sweep))
 
 
 def compile_walker(tables: dict, shaping: dict) -> None:

@@ -62,10 +62,10 @@ def _baseline_task(task) -> tuple[pd.DataFrame, float]:
     config, mode, direction, stride, root, out = task
     setup, points, reach = _grid_setup(config, mode, stride, root)
     start = time.perf_counter()
-    problem = baseline_problem(setup, config["bsb"], mode)
+    solver = baseline_solver(setup, config["bsb"], mode)
     build_s = time.perf_counter() - start
     part = out / "baseline_parts" / f"{mode}_{direction}.parquet"
-    return baseline_rows(setup, problem, points, reach, direction, part, _solved_with(config)), build_s
+    return baseline_rows(setup, solver, points, reach, direction, part, _solved_with(config)), build_s
 
 
 def _grid_setup(config: dict, mode: str, stride: int, root: Path):
@@ -113,7 +113,7 @@ def method_run(config_path: Path, stride: int, root: Path, out: Path, cores: int
     return {"rows": rows, "wall_s": wall_s, "cpu_s": cpu_s, "build_s": np.nan}
 
 
-def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBProblem:
+def baseline_solver(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.Solver:
     """The baseline's NLP: the converged mesh, CasADi's automatic derivatives in MX ("plain"), no
     retry, IPOPT's default MUMPS ordering and permuting scaling (7: automatic choice), the
     refinement's iteration limit, no IPOPT time limit."""
@@ -121,11 +121,12 @@ def baseline_problem(setup: bsb.Setup, bsb_config: dict, mode: str) -> bsb.BSBPr
                "ipopt.max_iter": int(bsb_config["refine"]["max_iterations"])}
     # but the refinement's hard limit: a solve stuck inside one MUMPS factorization would otherwise never end
     hard_limit = bsb.hard_time_limit(float(bsb_config["refine"]["max_wall_time_s"]))
-    return dataclasses.replace(setup, retry_margins=None).problem(
-        mode, setup.meshes.refine[mode], "plain", hard_time_limit_s=hard_limit, **options)
+    without_retry = dataclasses.replace(setup, retry_margins=None)
+    transcription = without_retry.transcription(mode, setup.meshes.refine[mode], "plain")
+    return without_retry.solver(transcription, hard_time_limit_s=hard_limit, **options)
 
 
-def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray, reach: np.ndarray,
+def baseline_rows(setup: bsb.Setup, solver: bsb.Solver, points: np.ndarray, reach: np.ndarray,
                   direction: str, part: Path, solved_with: dict) -> pd.DataFrame:
     """The baseline's rows: one cold static start per point (bsb.sweep_row without continuation),
     each point's row with its seconds (`elapsed_s`: solve and check) saved to `part` as soon as it
@@ -138,9 +139,9 @@ def baseline_rows(setup: bsb.Setup, problem: bsb.BSBProblem, points: np.ndarray,
         if rows is not None and (np.isclose(rows[key].to_numpy(), points[i]).all(axis=1)).any():
             continue
         start = time.perf_counter()
-        result = bsb.sweep_row(problem, setup.pin_model, points[i:i + 1], reach[i:i + 1], bsb.DIRECTIONS[direction],
+        result = bsb.sweep_row(solver, setup.pin_model, points[i:i + 1], reach[i:i + 1], bsb.DIRECTIONS[direction],
                                setup.tolerances, setup.check_points_per_interval, continuation=False)
-        row = bsb.result_rows(problem, points[i:i + 1], direction, result, setup.check_points_per_interval)
+        row = bsb.result_rows(solver.transcription, points[i:i + 1], direction, result, setup.check_points_per_interval)
         rows = pd.concat([rows, row.assign(elapsed_s=time.perf_counter() - start)], ignore_index=True)
         part.parent.mkdir(parents=True, exist_ok=True)
         provenance.write_table(rows, part, solved_with)

@@ -43,19 +43,20 @@ class Tolerances:
     rate: float
 
 
-def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interval: int,
+def check(transcription, pin_model: pin.Model, x: np.ndarray, point, points_per_interval: int,
           tolerances: Tolerances) -> dict:
     """Violations per category, max_violation, interval_violation (the largest ratio in each knot
     interval, both its ends included), final vertical ground reaction, initial COM velocity, of
-    the solution x of `problem` (a bsb.BSBProblem) at the COM point `point`. Pinocchio runs time
+    the solution x of `transcription` (a bsb.Transcription) at the COM point `point`. Pinocchio runs time
     by time; the limits are then evaluated on all times at once. A NaN counts as an infinite
     violation."""
-    mesh, chain = problem.mesh, problem.chain
+    constraints, mesh = transcription.constraints, transcription.mesh
+    chain = constraints.chain
     t = mesh.collocation_times(points_per_interval)
-    Q, Qd, Qdd, W = problem.states(x, t)
-    wrench, tau, heights, metatarsal = _pinocchio_along(problem, pin_model, Q, Qd, Qdd, W)
+    Q, Qd, Qdd, W = transcription.states(x, t)
+    wrench, tau, heights, metatarsal = _pinocchio_along(constraints, pin_model, Q, Qd, Qdd, W)
     fx, fy, mz = wrench.T
-    lim, geometry = problem.limits, problem.geometry
+    lim, geometry = constraints.limits, constraints.geometry
     worst = dict.fromkeys(CATEGORIES, 0.0)
     ratio_along = np.zeros(len(t))  # the largest ratio to its tolerance at each time
 
@@ -67,11 +68,11 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
         ratio_along[at] = np.maximum(ratio_along[at], along / getattr(tolerances, CATEGORIES[name][1]))
 
     lower, upper = chain.params.lower, chain.params.upper
-    scales = problem.limit_scales  # the NLP's limits: the model's times these
+    scales = constraints.limit_scales  # the NLP's limits: the model's times these
     friction, heel_a, toe_b = lim.friction * scales["friction"], lim.heel_a * scales["heel_cop"], lim.toe_b * scales["toe_cop"]
-    for j, joint in enumerate(problem.joints):
-        state = problem.scaled_actuator_state(joint, Q[:, j], Qd[:, j], tau[:, j])
-        limits = [np.broadcast_to(limit, len(t)) for limit in problem.actuator.limits(*state)]
+    for j, joint in enumerate(constraints.joints):
+        state = constraints.scaled_actuator_state(joint, Q[:, j], Qd[:, j], tau[:, j])
+        limits = [np.broadcast_to(limit, len(t)) for limit in constraints.actuator.limits(*state)]
         record("actuator_limit", np.column_stack(limits or [np.zeros(len(t))]))
     record("joint_limit", np.c_[lower - Q, Q - upper])
     record("leading_contact_force", np.maximum(-fy, np.abs(fx) - friction * fy))
@@ -79,7 +80,7 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
     # lack (Nm), well defined also when the foot carries almost no load
     record("leading_cop", np.maximum(mz - toe_b * fy, -heel_a * fy - mz))
     record("ground_clearance", -heights)
-    if problem.double:
+    if constraints.double:
         record("trailing_pin", np.abs(metatarsal - [geometry.metatarsal_x, 0.0]))
         pitch = heel_up_angle(Q.sum(axis=1) + chain.params.fixed_joint_1_rad)
         record("trailing_pitch", np.maximum(-pitch, pitch - geometry.max_heel_up))
@@ -100,7 +101,7 @@ def check(problem, pin_model: pin.Model, x: np.ndarray, point, points_per_interv
             "v_check_mps": v0}
 
 
-def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
+def _pinocchio_along(constraints, pin_model: pin.Model, Q, Qd, Qdd, W):
     """Pinocchio at each time: the leading foot's ground wrench (fx, fy, mz: the planar root's
     RNEA torque), the joint torques, the heights of the body frames, the links' centres of mass
     and the clearance points (one row per time), and the trailing metatarsal point's position.
@@ -108,7 +109,7 @@ def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
     the points' fixed positions in their joints' frames for all times at once: reading every
     frame's placement one by one from Python cost most of the check's time."""
     data = pin_model.createData()
-    clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[problem.contact.mode]]
+    clearance = [pin_model.getFrameId(name) for name in CLEARANCE_FOOT_POINTS[constraints.mode]]
     metatarsal = pin_model.frames[pin_model.getFrameId("left_metatarsal")]
     frames = [pin_model.frames[pin_model.getFrameId(f"link{k}_end")] for k in range(1, 8)]
     frames += [pin_model.frames[f] for f in clearance]
@@ -123,7 +124,7 @@ def _pinocchio_along(problem, pin_model: pin.Model, Q, Qd, Qdd, W):
         pin.forwardKinematics(pin_model, data, qf)
         placements[k] = [M.homogeneous for M in data.oMi]
         velocity, acceleration = pm.full_velocity(Qd[k]), pm.full_velocity(Qdd[k])
-        if problem.double:  # the trailing wrench W acts at the metatarsal point
+        if constraints.double:  # the trailing wrench W acts at the metatarsal point
             at = _position(placements[k, metatarsal.parentJoint], metatarsal.placement.translation)
             fext = [pin.Force.Zero() for _ in range(pin_model.njoints)]
             f_world = pin.SE3(np.eye(3), at).act(pin.Force(np.r_[W[k, :2], 0.0], np.array([0.0, 0.0, W[k, 2]])))

@@ -15,51 +15,99 @@
  *      envelope is a band.
  * The inertia is exact (Sylvester): one negative eigenvalue per eliminated row plus D's
  * negatives. A pivot that vanishes is reported as singularity, which makes IPOPT perturb.
- * Each factorization's state is kept by IPOPT's own arrays (IKEEP, IW), so several IPOPT
- * instances in one process keep theirs apart. */
+ *
+ * Every piece of state lives in the arrays IPOPT allocates for one instance and frees with it:
+ * IKEEP (3N integers, kept from the symbolic factorization) holds the variables' order and the
+ * threshold, copied from condensed_configure by ma27ad; IW holds the structure (analysed by the
+ * first ma27bd into IW, again whenever IPOPT gives a new IW) and the integer part of each
+ * factorization; A holds, beyond the matrix values, the doubles of each factorization. A
+ * factorization that needs more of A or IW than IPOPT gave returns MA27's -4 or -3 with the size,
+ * and IPOPT allocates more and calls again. Nothing is kept between calls outside these arrays
+ * but the configuration for the next ma27ad. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, const double *alpha,
                    const double *a, const int *lda, const double *beta, double *c, const int *ldc);
 
-#define RECENT 16 /* states kept alive: IPOPT builds a new solver object per solve */
 #define KEPT_BUDGET 2 /* kept rows beyond this times the variables: the iterate is far from an optimum */
 #define KEPT_PER_VARIABLE 2 /* then the most rows kept per group: this times its variables */
 
+/* IKEEP's layout: a mark that ma27ad filled it, the number of variables, the threshold (a double in
+ * two integers), where and how long the IW is that holds the analysed structure (none yet: 0), the
+ * order */
+enum { KEEP_MARK, KEEP_NX, KEEP_THRESHOLD, KEEP_IW = KEEP_THRESHOLD + 2, KEEP_LIW = KEEP_IW + 2, KEEP_ORDER };
+#define MARK 0x6b6b7431
+
 typedef struct {
-  int n, nz, nx, n_rows, n_groups, m;
-  double threshold;                      /* rows with d_r above -threshold stay factorised */
+  int n, nz, nx, n_rows, n_groups, m, n_slacks, n_kept, total;
+  int *next_int;                         /* the next free integer of IW while it is laid out */
   int *irn, *icn;                        /* the structure, 0-based */
+  double threshold;                      /* rows with d_r above -threshold stay factorised */
+  /* in IW: the structure */
   int *order, *rank;                     /* rank -> variable, variable -> rank */
   int *var_first;                        /* per rank: lowest rank in its envelope */
   int *row_of, *row_index;               /* row number -> KKT index; KKT index -> row number or -1 */
-  int n_slacks, *slack_index, *slack_row, *slack_number; /* per slack: KKT index, row; KKT index -> slack */
-  char *has_slack;                       /* per row: whether a slack is eliminated onto it */
+  int *slack_index, *slack_row, *slack_number; /* per slack: KKT index, row; KKT index -> slack */
+  int *has_slack;                        /* per row: whether a slack is eliminated onto it */
   int *row_min, *row_max;                /* per row: lowest and highest rank it touches */
   int *by_max;                           /* rows sorted by row_max */
   int *row_start, *row_slot;             /* per row: the group slot of each of its entries */
   int *row_entry;                        /* ... and the entry's index in A */
-  double *row_value;                     /* ... and its value (per factorization) */
-  int *row_target;                       /* ... and its variable's envelope position (per factorization) */
   int *row_group, *group_start, *group_rank; /* per group: the ranks of its variables */
-  /* per factorization */
-  double *d, *sigma, *coupling;          /* per row: effective diagonal; per slack: diagonal, coupling */
-  char *kept;
-  int *pos_var, *pos_row, *first, *env_start;
-  double *env, *D, *group_block, *group_rows;
+  int widest, tallest;                   /* the most variables and rows of a group */
+  /* in IW: per factorization */
+  int *row_target;                       /* per row entry: its variable's envelope position */
+  int *kept, *pos_var, *pos_row, *first, *env_start;
   size_t env_size;
-  int n_kept;
+  /* in A beyond the matrix values, per factorization (bound by bind_doubles to the A of each call) */
+  double *row_value;                     /* per row entry: its value */
+  double *d, *sigma, *coupling;          /* per row: effective diagonal; per slack: diagonal, coupling */
+  double *D, *group_block, *group_rows, *y, *env;
 } State;
+
+#define HEADER_INTS ((int)((sizeof(State) + sizeof(int) - 1) / sizeof(int)))
+
+/* The integers of IW a system of N rows and NZ entries needs at most (the arrays `analyse` takes). */
+static long iw_needed(long n, long nz) { return HEADER_INTS + 20 * n + 6 * nz + 32; }
+
+/* The doubles of A beyond the matrix values a factorization needs, its envelope of env_size aside. */
+static size_t doubles_before_envelope(const State *s) {
+  size_t dim = (size_t)s->nx + s->n_rows;
+  return (size_t)s->total + 1 + s->n_rows + 1 + 2 * ((size_t)s->n_slacks + 1) + 2 * (dim + 1)
+         + (size_t)s->widest * s->widest + 1 + (size_t)s->widest * s->tallest + 1;
+}
+
+/* Points the double arrays at the part of A beyond the matrix values (`work`). */
+static void bind_doubles(State *s, double *work) {
+  size_t dim = (size_t)s->nx + s->n_rows;
+  s->row_value = work; work += s->total + 1;
+  s->d = work; work += s->n_rows + 1;
+  s->sigma = work; work += s->n_slacks + 1;
+  s->coupling = work; work += s->n_slacks + 1;
+  s->D = work; work += dim + 1;
+  s->y = work; work += dim + 1;
+  s->group_block = work; work += (size_t)s->widest * s->widest + 1;
+  s->group_rows = work; work += (size_t)s->widest * s->tallest + 1;
+  s->env = work;
+}
+
+/* The next `count` integers of the IW the structure is laid out in. */
+static int *take(State *s, long count) { int *p = s->next_int; s->next_int += count; return p; }
+
+static void store_double(int *to, double v) { memcpy(to, &v, sizeof(v)); }
+static double load_double(const int *from) { double v; memcpy(&v, from, sizeof(v)); return v; }
+static void store_address(int *to, const void *p) { uintptr_t v = (uintptr_t)p; memcpy(to, &v, sizeof(v)); }
+static uintptr_t load_address(const int *from) { uintptr_t v; memcpy(&v, from, sizeof(v)); return v; }
 
 static int configured_nx = -1;
 static int *configured_order = NULL;
 static double configured_threshold = 1e-5;
-static State *recent[RECENT];
-static int recent_next = 0;
 
-/* The next solves' variables: their number, their factorization order, the elimination threshold. */
+/* The variables of the systems whose structure ma27ad is given next: their number, their
+ * factorization order, the elimination threshold (each instance copies them into its IKEEP). */
 int condensed_configure(int nx, const int *order, double threshold) {
   free(configured_order);
   configured_order = malloc(sizeof(int) * (nx > 0 ? nx : 1));
@@ -74,21 +122,6 @@ int condensed_configure(int nx, const int *order, double threshold) {
   configured_threshold = threshold;
   return 0;
 }
-
-static void free_state(State *s) {
-  if (!s) return;
-  void *arrays[] = {s->irn, s->icn, s->order, s->rank, s->var_first, s->row_of, s->row_index, s->slack_index,
-                    s->slack_row, s->slack_number, s->has_slack,
-                    s->row_min, s->row_max, s->by_max, s->row_start, s->row_slot, s->row_entry, s->row_value, s->row_target, s->row_group,
-                    s->group_start, s->group_rank, s->d, s->sigma, s->coupling, s->kept, s->pos_var, s->pos_row,
-                    s->first, s->env_start, s->env, s->D, s->group_block, s->group_rows};
-  for (size_t k = 0; k < sizeof(arrays) / sizeof(arrays[0]); k++) free(arrays[k]);
-  free(s);
-}
-
-static void keep_pointer(int *array, State *s) { memcpy(array, &s, sizeof(s)); }
-static State *pointer_in(const int *array) { State *s; memcpy(&s, array, sizeof(s)); return s; }
-
 
 /* The structure: slacks, rows, the rows' variables in groups of rows with the same variables
  * (the rows of one collocation point), each variable's envelope. 0 or an error code. */
@@ -109,10 +142,10 @@ static int analyse(State *s) {
   }
   /* a slack: one coupling to a row and nothing else; of two indices coupled only to each other,
      IPOPT orders the slack first (x, s, equality rows, inequality rows) */
-  s->row_index = malloc(sizeof(int) * n);
-  s->slack_number = malloc(sizeof(int) * n);
-  s->slack_index = malloc(sizeof(int) * n);
-  s->slack_row = malloc(sizeof(int) * n);
+  s->row_index = take(s, n);
+  s->slack_number = take(s, n);
+  s->slack_index = take(s, n);
+  s->slack_row = take(s, n);
   s->n_rows = s->n_slacks = 0;
   for (int i = 0; i < n; i++) s->row_index[i] = s->slack_number[i] = -1;
   for (int i = nx; i < n; i++) {
@@ -122,8 +155,9 @@ static int analyse(State *s) {
     else s->row_index[i] = s->n_rows++;
   }
   int bad = 0;
-  s->row_of = malloc(sizeof(int) * (s->n_rows + 1));
-  s->has_slack = calloc(s->n_rows + 1, 1);
+  s->row_of = take(s, s->n_rows + 1);
+  s->has_slack = take(s, s->n_rows + 1);
+  memset(s->has_slack, 0, sizeof(int) * (s->n_rows + 1));
   for (int i = nx; i < n; i++) if (s->row_index[i] >= 0) s->row_of[s->row_index[i]] = i;
   for (int k = 0; k < s->n_slacks; k++) {
     int r = s->row_index[partner[s->slack_index[k]]];
@@ -143,7 +177,7 @@ static int analyse(State *s) {
     if (i < nx && j >= nx && s->row_index[j] >= 0) count[s->row_index[j]]++;
     else if (j < nx && i >= nx && s->row_index[i] >= 0) count[s->row_index[i]]++;
   }
-  s->row_start = malloc(sizeof(int) * (R + 1));
+  s->row_start = take(s, R + 1);
   s->row_start[0] = 0;
   for (int r = 0; r < R; r++) s->row_start[r + 1] = s->row_start[r] + count[r];
   int total = s->row_start[R];
@@ -156,15 +190,15 @@ static int analyse(State *s) {
     if (r >= 0) keyed[s->row_start[r] + count[r]++] = (long)s->rank[v] * nz + k;
   }
   free(count);
-  s->row_entry = malloc(sizeof(int) * (total > 0 ? total : 1));
-  s->row_slot = malloc(sizeof(int) * (total > 0 ? total : 1));
-  s->row_value = malloc(sizeof(double) * (total > 0 ? total : 1));
-  s->row_target = malloc(sizeof(int) * (total > 0 ? total : 1));
-  s->row_min = malloc(sizeof(int) * (R + 1));
-  s->row_max = malloc(sizeof(int) * (R + 1));
-  s->row_group = malloc(sizeof(int) * (R + 1));
-  s->group_start = malloc(sizeof(int) * (R + 2));
-  s->group_rank = malloc(sizeof(int) * (total + 1));
+  s->total = total;
+  s->row_entry = take(s, total + 1);
+  s->row_slot = take(s, total + 1);
+  s->row_target = take(s, total + 1);
+  s->row_min = take(s, R + 1);
+  s->row_max = take(s, R + 1);
+  s->row_group = take(s, R + 1);
+  s->group_start = take(s, R + 2);
+  s->group_rank = take(s, total + 1);
   int widest_row = 0;
   for (int r = 0; r < R; r++) {
     int a = s->row_start[r], b = s->row_start[r + 1], unique = 0;
@@ -229,12 +263,12 @@ static int analyse(State *s) {
   int *bucket = calloc(nx + 1, sizeof(int));
   for (int r = 0; r < R; r++) bucket[s->row_max[r] + 1]++;
   for (int a = 0; a < nx; a++) bucket[a + 1] += bucket[a];
-  s->by_max = malloc(sizeof(int) * (R + 1));
+  s->by_max = take(s, R + 1);
   for (int r = 0; r < R; r++) s->by_max[bucket[s->row_max[r]]++] = r;
   free(bucket);
 
   /* each variable's envelope: its Hessian entries and every row it is in */
-  s->var_first = malloc(sizeof(int) * (nx > 0 ? nx : 1));
+  s->var_first = take(s, nx + 1);
   for (int a = 0; a < nx; a++) s->var_first[a] = a;
   for (int k = 0; k < nz; k++) {
     int i = s->irn[k], j = s->icn[k];
@@ -251,11 +285,9 @@ static int analyse(State *s) {
     }
 
   int dim = nx + R;
-  s->d = malloc(sizeof(double) * (R + 1)); s->kept = malloc(R + 1);
-  s->sigma = malloc(sizeof(double) * (s->n_slacks + 1)); s->coupling = malloc(sizeof(double) * (s->n_slacks + 1));
-  s->pos_var = malloc(sizeof(int) * (nx + 1)); s->pos_row = malloc(sizeof(int) * (R + 1));
-  s->first = malloc(sizeof(int) * (dim + 1)); s->env_start = malloc(sizeof(int) * (dim + 1));
-  s->D = malloc(sizeof(double) * (dim + 1));
+  s->kept = take(s, R + 1);
+  s->pos_var = take(s, nx + 1); s->pos_row = take(s, R + 1);
+  s->first = take(s, dim + 1); s->env_start = take(s, dim + 1);
   int widest = 0, tallest = 0;
   for (int g = 0, r = 0; g < groups; g++) {
     int w = s->group_start[g + 1] - s->group_start[g], rows = 0;
@@ -263,8 +295,8 @@ static int analyse(State *s) {
     if (w > widest) widest = w;
     if (rows > tallest) tallest = rows;
   }
-  s->group_block = malloc(sizeof(double) * ((size_t)widest * widest + 1));
-  s->group_rows = malloc(sizeof(double) * ((size_t)widest * tallest + 1));
+  s->widest = widest;
+  s->tallest = tallest;
   return 0;
 }
 
@@ -273,28 +305,52 @@ void ma27id_(int *icntl, double *cntl) {
   memset(cntl, 0, 5 * sizeof(double));
 }
 
+/* The symbolic factorization: the configured order and threshold into IKEEP (IW is IPOPT's
+ * temporary one here); the structure is analysed by the first factorization, in its IW. */
 void ma27ad_(int *N, int *NZ, int *IRN, int *ICN, int *IW, int *LIW, int *IKEEP, int *IW1, int *NSTEPS,
              int *IFLAG, int *ICNTL, double *CNTL, int *INFO, double *OPS) {
-  (void)IW; (void)LIW; (void)IW1; (void)IFLAG; (void)ICNTL; (void)CNTL;
+  (void)IRN; (void)ICN; (void)IW; (void)LIW; (void)IW1; (void)IFLAG; (void)ICNTL; (void)CNTL;
   memset(INFO, 0, 20 * sizeof(int));
   *NSTEPS = 1; *OPS = 0.0;
-  if (configured_nx < 0 || configured_nx > *N) { INFO[0] = -1; return; } /* not configured for this system */
-  State *s = calloc(1, sizeof(State));
-  s->n = *N; s->nz = *NZ; s->nx = configured_nx; s->threshold = configured_threshold;
-  s->irn = malloc(sizeof(int) * (s->nz + 1)); s->icn = malloc(sizeof(int) * (s->nz + 1));
-  for (int k = 0; k < s->nz; k++) { s->irn[k] = IRN[k] - 1; s->icn[k] = ICN[k] - 1; }
-  s->order = malloc(sizeof(int) * (s->nx + 1)); s->rank = malloc(sizeof(int) * (s->nx + 1));
-  for (int a = 0; a < s->nx; a++) { s->order[a] = configured_order[a]; s->rank[configured_order[a]] = a; }
-  if (analyse(s) != 0) { free_state(s); INFO[0] = -2; return; }
-  free_state(recent[recent_next]);
-  recent[recent_next] = s;
-  recent_next = (recent_next + 1) % RECENT;
-  keep_pointer(IKEEP, s);
-  INFO[4] = s->nz; /* NRLNEC: IPOPT keeps only the matrix values in A */
-  INFO[5] = s->nz + 4; /* NIRNEC: room for the state's pointer in IW */
+  /* not configured for this system */
+  if (configured_nx < 0 || configured_nx > *N || KEEP_ORDER + configured_nx > 3 * *N) { INFO[0] = -1; return; }
+  IKEEP[KEEP_MARK] = MARK;
+  IKEEP[KEEP_NX] = configured_nx;
+  store_double(IKEEP + KEEP_THRESHOLD, configured_threshold);
+  store_address(IKEEP + KEEP_IW, NULL);
+  IKEEP[KEEP_LIW] = 0;
+  memcpy(IKEEP + KEEP_ORDER, configured_order, sizeof(int) * configured_nx);
+  INFO[4] = 2 * *NZ + 5 * *N + 8; /* NRLNEC: the matrix values and the doubles of a factorization, its envelope aside */
+  INFO[5] = (int)iw_needed(*N, *NZ); /* NIRNEC */
 }
 
-/* The interleaved order, each row's envelope and the envelope's storage. */
+/* The state of the instance whose IKEEP and IW these are, in `s`, its doubles in A beyond the NZ
+ * matrix values: the structure analysed into IW first if IW does not hold it yet. 0, or MA27's
+ * error code (INFO[0]) with the integers needed in *needed. */
+static int load_state(State *s, int N, int NZ, const int *IRN, const int *ICN, int *IW, int LIW, int *IKEEP,
+                      double *A, long *needed) {
+  if (IKEEP[KEEP_MARK] != MARK) return -1; /* no symbolic factorization */
+  *needed = iw_needed(N, NZ);
+  if (load_address(IKEEP + KEEP_IW) != (uintptr_t)IW || IKEEP[KEEP_LIW] != LIW) { /* a new IW */
+    if (LIW < *needed) return -3;
+    memset(s, 0, sizeof(State));
+    s->n = N; s->nz = NZ; s->nx = IKEEP[KEEP_NX]; s->threshold = load_double(IKEEP + KEEP_THRESHOLD);
+    s->next_int = IW + HEADER_INTS;
+    s->irn = take(s, s->nz + 1); s->icn = take(s, s->nz + 1);
+    for (int k = 0; k < s->nz; k++) { s->irn[k] = IRN[k] - 1; s->icn[k] = ICN[k] - 1; }
+    s->order = take(s, s->nx + 1); s->rank = take(s, s->nx + 1);
+    for (int a = 0; a < s->nx; a++) { s->order[a] = IKEEP[KEEP_ORDER + a]; s->rank[s->order[a]] = a; }
+    if (analyse(s) != 0) return -2;
+    memcpy(IW, s, sizeof(State));
+    store_address(IKEEP + KEEP_IW, IW);
+    IKEEP[KEEP_LIW] = LIW;
+  }
+  memcpy(s, IW, sizeof(State));
+  bind_doubles(s, A + NZ);
+  return 0;
+}
+
+/* The interleaved order, each row's envelope and the envelope's size. */
 static void lay_out(State *s) {
   int nx = s->nx, R = s->n_rows, p = 0, ri = 0;
   for (int a = 0; a < nx; a++) {
@@ -308,9 +364,7 @@ static void lay_out(State *s) {
   for (int r = 0; r < R; r++) if (s->kept[r]) s->first[s->pos_row[r]] = s->pos_var[s->row_min[r]];
   size_t size = 0;
   for (int i = 0; i < s->m; i++) { s->env_start[i] = (int)size; size += i - s->first[i]; }
-  if (size + 1 > s->env_size) { free(s->env); s->env_size = 2 * (size + 1); s->env = malloc(sizeof(double) * s->env_size); }
-  memset(s->env, 0, sizeof(double) * (size + 1));
-  memset(s->D, 0, sizeof(double) * s->m);
+  s->env_size = size + 1;
 }
 
 static void add_entry(State *s, int i, int j, double value) {
@@ -382,11 +436,13 @@ static void keep_rows(State *s) {
 
 void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, int *LIW, int *IKEEP,
              int *NSTEPS, int *MAXFRT, int *IW1, int *ICNTL, double *CNTL, int *INFO) {
-  (void)N; (void)NZ; (void)IRN; (void)ICN; (void)LA; (void)LIW; (void)NSTEPS; (void)IW1; (void)ICNTL; (void)CNTL;
-  State *s = pointer_in(IKEEP);
-  keep_pointer(IW, s);
+  (void)NSTEPS; (void)IW1; (void)ICNTL; (void)CNTL;
   memset(INFO, 0, 20 * sizeof(int));
   *MAXFRT = 1;
+  State state, *s = &state;
+  long needed;
+  int error = load_state(s, *N, *NZ, IRN, ICN, IW, *LIW, IKEEP, A, &needed);
+  if (error) { INFO[0] = error; INFO[1] = error == -3 ? (int)needed : 0; return; }
   int nx = s->nx, R = s->n_rows;
   for (int r = 0; r < R; r++) s->d[r] = 0.0;
   for (int k = 0; k < s->n_slacks; k++) s->sigma[k] = s->coupling[k] = 0.0;
@@ -407,6 +463,10 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
   }
   keep_rows(s);
   lay_out(s);
+  size_t la_needed = (size_t)*NZ + doubles_before_envelope(s) + s->env_size;
+  if (la_needed > (size_t)*LA) { INFO[0] = -4; INFO[1] = la_needed > INT32_MAX ? INT32_MAX : (int)la_needed; return; }
+  memset(s->env, 0, sizeof(double) * s->env_size);
+  memset(s->D, 0, sizeof(double) * s->m);
   /* the kept part's entries */
   for (int k = 0; k < s->nz; k++) {
     int i = s->irn[k], j = s->icn[k];
@@ -446,6 +506,7 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
       for (int a = b; a < w; a++)
         if (G[a + b * w] != 0.0) add_entry(s, s->pos_var[ranks[a]], s->pos_var[ranks[b]], G[a + b * w]);
   }
+  memcpy(IW, s, sizeof(State)); /* this factorization's sizes, for the solves */
   int negative = bad_slack ? -1 : factor_envelope(s);
   if (negative < 0) { INFO[0] = 3; INFO[1] = s->n - 1; } /* singular: IPOPT perturbs the system */
   INFO[14] = negative + eliminated;
@@ -453,10 +514,12 @@ void ma27bd_(int *N, int *NZ, int *IRN, int *ICN, double *A, int *LA, int *IW, i
 
 void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXFRT, double *RHS, int *IW1,
              int *NSTEPS, int *ICNTL, int *INFO) {
-  (void)N; (void)A; (void)LA; (void)LIW; (void)W; (void)MAXFRT; (void)IW1; (void)NSTEPS; (void)ICNTL;
-  State *s = pointer_in(IW);
+  (void)N; (void)LA; (void)LIW; (void)W; (void)MAXFRT; (void)IW1; (void)NSTEPS; (void)ICNTL;
+  State state, *s = &state;
+  memcpy(s, IW, sizeof(State));
+  bind_doubles(s, A + s->nz);
   int nx = s->nx, R = s->n_rows;
-  double *y = malloc(sizeof(double) * (s->m + 1));
+  double *y = s->y;
   for (int k = 0; k < s->n_slacks; k++)
     RHS[s->row_of[s->slack_row[k]]] -= s->coupling[k] / s->sigma[k] * RHS[s->slack_index[k]];
   for (int a = 0; a < nx; a++) y[s->pos_var[a]] = RHS[s->order[a]];
@@ -485,6 +548,5 @@ void ma27cd_(int *N, double *A, int *LA, int *IW, int *LIW, double *W, int *MAXF
   for (int a = 0; a < nx; a++) RHS[s->order[a]] = y[s->pos_var[a]];
   for (int k = 0; k < s->n_slacks; k++)
     RHS[s->slack_index[k]] = (RHS[s->slack_index[k]] - s->coupling[k] * RHS[s->row_of[s->slack_row[k]]]) / s->sigma[k];
-  free(y);
   memset(INFO, 0, 20 * sizeof(int));
 }

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.problem import DIRECTIONS
+from exobalance.bsb.constraints import DIRECTIONS
 from exobalance.bsb.results import project, solution_mesh, stored_solution
 from exobalance.bsb.setup import Setup
 from exobalance.bsb import starts as start_records
@@ -44,10 +44,10 @@ def study(setup: Setup, grids: dict, solutions: dict[str, dict], points: list[di
         previous: dict[int, tuple] = {}
         for mesh in meshes[mode]:
             start = time.perf_counter()
-            problem = setup.problem(mode, mesh, **options)
+            solver = setup.solver(setup.transcription(mode, mesh), **options)
             build_s = time.perf_counter() - start
             for k, spec in enumerate(mode_points):
-                row, result = _solve(setup, problem, grids[mode], spec, previous, k, build_s,
+                row, result = _solve(setup, solver, grids[mode], spec, previous, k, build_s,
                                      {name: stored[mode] for name, stored in solutions.items()})
                 rows.append(row)
                 start_tables.append(start_records.table("convergence", mode, spec["direction"],
@@ -79,36 +79,37 @@ def study_point_index(com: np.ndarray, spec: dict, key: str = "bsb.convergence.p
     return int(at[0])
 
 
-def _solve(setup, problem, grid, spec, previous, k, build_s, solutions) -> tuple[dict, dict]:
+def _solve(setup, solver, grid, spec, previous, k, build_s, solutions) -> tuple[dict, dict]:
     """One study point on one mesh, from the static start, the previous mesh's and the pipeline's
     solutions: its row of the study's table, and its solve_point result."""
     com, reach = grid
+    transcription = solver.transcription
     i = study_point_index(com, spec)
     direction = DIRECTIONS[spec["direction"]]
     starts, stored = [], []
     if k in previous and previous[k][1] is not None:
-        starts.append((Start.PREVIOUS_MESH, project(problem, previous[k][0], previous[k][1]), None))
+        starts.append((Start.PREVIOUS_MESH, project(transcription, previous[k][0], previous[k][1]), None))
     for name, (rows, trajectories) in solutions.items():
-        x0 = stored_solution(problem, rows, trajectories, spec["direction"], com[i])
-        if x0 is not None and solution_mesh(rows, spec["direction"], com[i]) == problem.mesh:  # this NLP's optimum
+        x0 = stored_solution(transcription, rows, trajectories, spec["direction"], com[i])
+        if x0 is not None and solution_mesh(rows, spec["direction"], com[i]) == transcription.mesh:  # this NLP's optimum
             stored.append((Start(f"{name}_as_stored"), x0))
         elif x0 is not None:
             starts.append((Start(name), x0, None))
     if not starts and not stored:  # the small barrier suits starts near an optimum; a static start only as the last resort
-        starts.append((Start.STATIC, problem.static_start(reach[i]), None))
-    result = solve_point(problem, setup.pin_model, com[i], direction, starts, setup.tolerances,
+        starts.append((Start.STATIC, transcription.static_start(reach[i]), None))
+    result = solve_point(solver, setup.pin_model, com[i], direction, starts, setup.tolerances,
                          setup.check_points_per_interval) if starts else None
     for name, x in stored:
-        candidate = stored_candidate(setup, problem, com[i], direction, name, x)
+        candidate = stored_candidate(setup, solver, com[i], direction, name, x)
         result = candidate if result is None else better_result(result, candidate, direction)
     v_before = previous[k][2] if k in previous else np.nan
-    previous[k] = (problem, result["x"] if result["status"] == "balanced" else None, result["v_extreme_mps"])
+    previous[k] = (transcription, result["x"] if result["status"] == "balanced" else None, result["v_extreme_mps"])
     change = (result["v_extreme_mps"] - v_before) / abs(v_before) if np.isfinite(v_before) else np.nan
-    mesh = problem.mesh
-    logging.info("%s %s x=%+.3f %s: %s v=%.4f (change %.4f)", problem.contact.mode, spec["direction"], com[i][0],
+    mesh = transcription.mesh
+    logging.info("%s %s x=%+.3f %s: %s v=%.4f (change %.4f)", transcription.mode, spec["direction"], com[i][0],
                  mesh.label(), result["status"], result["v_extreme_mps"], change)
     check = result["check"] or {}
-    return {"mode": problem.contact.mode, "direction": spec["direction"], "com_x_m": com[i][0], "com_y_m": com[i][1],
+    return {"mode": transcription.mode, "direction": spec["direction"], "com_x_m": com[i][0], "com_y_m": com[i][1],
             "mesh": mesh.label(), "horizon_s": mesh.horizon, "intervals": mesh.intervals,
             "points_per_interval": mesh.points_per_interval, "grading": mesh.grading,
             "status": result["status"], "v_extreme_mps": result["v_extreme_mps"], "best_start": result["best_start"],

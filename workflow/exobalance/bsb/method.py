@@ -36,14 +36,15 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.problem import DIRECTIONS, BSBProblem
+from exobalance.bsb.constraints import DIRECTIONS
 from exobalance.bsb.results import result_rows, stored_final_configuration, stored_solution, sweep_at
-from exobalance.bsb.setup import RefineNLPs, Setup
+from exobalance.bsb.setup import RefineSolvers, Setup
 from exobalance.bsb.solve import INFEASIBLE, better_result, solve_point, stored_candidate
+from exobalance.bsb.solver import Solver
 from exobalance.bsb.starts import Start
 
 
-def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
+def sweep_row(solver: Solver, pin_model, points: np.ndarray, reach: np.ndarray, direction: float,
               tolerances, check_points_per_interval: int, log=None, continuation: bool = True) -> list[dict]:
     """All points of one grid row in one direction by continuation: a sweep left to right, each
     point started from its static configuration (`reach`) and from its left neighbour's solution,
@@ -54,24 +55,24 @@ def sweep_row(problem: BSBProblem, pin_model, points: np.ndarray, reach: np.ndar
     for sweep in (order, order[::-1]) if continuation else (order,):
         previous = None
         for i in sweep:
-            starts = [] if i in results else [(Start.STATIC, problem.static_start(reach[i]), None)]
+            starts = [] if i in results else [(Start.STATIC, solver.transcription.static_start(reach[i]), None)]
             if continuation and previous is not None and previous["status"] == "balanced":
                 starts.append((Start.NEIGHBOUR, previous["x"], previous["multipliers"]))
             if starts:
-                result = solve_point(problem, pin_model, points[i], direction, starts, tolerances,
+                result = solve_point(solver, pin_model, points[i], direction, starts, tolerances,
                                      check_points_per_interval)
                 results[i] = better_result(results[i], result, direction) if i in results else result
             previous = results[i]
             if log and starts:
-                log(f"{problem.contact.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
+                log(f"{solver.transcription.mode} {direction:+.0f} x={points[i][0]:+.3f}: {results[i]['status']} "
                     f"v={results[i]['v_extreme_mps']:.4f} ({results[i]['iterations']} it, {results[i]['solve_s']:.2f} s)")
     return [results[i] for i in range(len(points))]
 
-def sweep(setup: Setup, problem: BSBProblem, points, reach, direction_name: str, log=None, continuation=True):
+def sweep(setup: Setup, solver: Solver, points, reach, direction_name: str, log=None, continuation=True):
     """sweep_row with the run's check settings: the results and their result_rows table."""
-    results = sweep_row(problem, setup.pin_model, points, reach, DIRECTIONS[direction_name], setup.tolerances,
+    results = sweep_row(solver, setup.pin_model, points, reach, DIRECTIONS[direction_name], setup.tolerances,
                         setup.check_points_per_interval, log, continuation)
-    return results, result_rows(problem, points, direction_name, results, setup.check_points_per_interval)
+    return results, result_rows(solver.transcription, points, direction_name, results, setup.check_points_per_interval)
 
 
 NEIGHBOUR_RETRY_MIN_GAIN_MPS = 1e-4
@@ -80,34 +81,34 @@ more than this since the last try: smaller changes give the same start in effect
 (docs/measurements.md)."""
 
 
-def refine_row(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
+def refine_row(setup: Setup, solvers: RefineSolvers, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
                direction_name: str, trajectories: pd.DataFrame, log=None) -> list[dict | None]:
     """bsb.solve_point results on the converged mesh for the points of one grid row (None: not
     refined, the sweep's outcome stands): refine_points at every point, then continue_row."""
     indices = np.arange(len(points))
-    results = refine_points(setup, nlps, sweep_rows, points, reach, direction_name, trajectories, indices, log)
-    return continue_row(setup, nlps, points, direction_name, results, log)
+    results = refine_points(setup, solvers, sweep_rows, points, reach, direction_name, trajectories, indices, log)
+    return continue_row(setup, solvers, points, direction_name, results, log)
 
 
-def refine_points(setup: Setup, nlps: RefineNLPs, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
+def refine_points(setup: Setup, solvers: RefineSolvers, sweep_rows: pd.DataFrame, points: np.ndarray, reach: np.ndarray,
                   direction_name: str, trajectories: pd.DataFrame, indices, log=None) -> list[dict | None]:
     """The refinement's first step at the row's points `indices`, each independent of the others (so
     they may be solved in any order or process): at every point the sweep balanced, from the sweep's
-    solution ('sweep'), from the static configuration ('static') and, if nlps.rest_start, from rest
+    solution ('sweep'), from the static configuration ('static') and, if solvers.rest_start, from rest
     in the configuration the sweep's solution ends in ('rest'), the best kept; None elsewhere.
     sweep_rows, trajectories: the sweep's result and trajectories tables. The rest start is cold: the
     finer mesh's optimum near the sweep's end pose is often a better one than the sweep's start,
     kept near its coarse path by the small barrier, reaches."""
     results: list[dict | None] = [None] * len(points)
     for i in indices:
-        x0 = stored_solution(nlps.near, sweep_rows, trajectories, direction_name, points[i])
+        x0 = stored_solution(solvers.near.transcription, sweep_rows, trajectories, direction_name, points[i])
         if x0 is not None:
-            _solve(setup, nlps.near, points, i, direction_name, (Start.SWEEP, x0, None), results, log)
+            _solve(setup, solvers.near, points, i, direction_name, (Start.SWEEP, x0, None), results, log)
             static = [(Start.STATIC, reach[i])]
-            if nlps.rest_start:
-                static.append((Start.REST, stored_final_configuration(nlps.near, trajectories, direction_name, points[i])))
+            if solvers.rest_start:
+                static.append((Start.REST, stored_final_configuration(solvers.near.transcription, trajectories, direction_name, points[i])))
             for name, q in static:
-                _solve(setup, nlps.cold, points, i, direction_name, (name, nlps.cold.static_start(q), None), results, log)
+                _solve(setup, solvers.cold, points, i, direction_name, (name, solvers.cold.transcription.static_start(q), None), results, log)
     return results
 
 
@@ -119,13 +120,13 @@ def part_indices(points: np.ndarray, sweep_rows: pd.DataFrame, parts: int, part:
     return balanced[part::parts]
 
 
-def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
+def continue_row(setup: Setup, solvers: RefineSolvers, points: np.ndarray, direction_name: str,
                  results: list[dict | None], log=None) -> list[dict | None]:
     """The refinement's steps along the row after refine_points (`results`, updated in place and
     returned): outwards from the refined range's ends from the neighbour's refined solution
     ('neighbour'), in both sweep directions, at every point not balanced next to one that is; last,
     the pass along the row (row_starts: from the neighbours' refined solutions at every point below
-    its neighbours' chord or, if nlps.better_neighbour, with a better neighbour), until no new start
+    its neighbours' chord or, if solvers.better_neighbour, with a better neighbour), until no new start
     is left (NEIGHBOUR_RETRY_MIN_GAIN_MPS). A point where such a start ends locally infeasible is
     solved once more from each balanced neighbour's solution without its multipliers, by the cold
     NLP's barrier, which first moves into the interior instead of staying near the neighbour's
@@ -137,28 +138,28 @@ def continue_row(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
         for previous, i in zip(sweep[:-1], sweep[1:]):
             balanced = [r is not None and r["status"] == "balanced" for r in (results[previous], results[i])]
             if balanced[0] and not balanced[1]:
-                _solve(setup, nlps.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"],
+                _solve(setup, solvers.near, points, i, direction_name, (Start.NEIGHBOUR, results[previous]["x"],
                                                                       results[previous].get("multipliers")), results, log)
     tried = {}  # (point, neighbour): the neighbour's d * v when its solution was last tried there
     tried_cold = set()  # (point, neighbour) solved cold from the neighbour's solution
     while True:
         speed = np.array([direction * r["v_extreme_mps"] if r is not None and r["status"] == "balanced" else np.nan
                           for r in results])
-        starts = [(i, j, kind) for i, j, kind in row_starts(points[:, 0], speed, nlps.better_neighbour)
+        starts = [(i, j, kind) for i, j, kind in row_starts(points[:, 0], speed, solvers.better_neighbour)
                   if speed[j] > tried.get((i, j), -np.inf) + NEIGHBOUR_RETRY_MIN_GAIN_MPS]
         if not starts:
             return results
         infeasible = set()
         for i, j, kind in starts:
             tried[i, j] = speed[j]
-            result = _solve(setup, nlps.near, points, i, direction_name,
+            result = _solve(setup, solvers.near, points, i, direction_name,
                             (kind, results[j]["x"], results[j].get("multipliers")), results, log)
             if result["attempts"][0]["return_status"] in INFEASIBLE:
                 infeasible.add(i)
         for i, j in balanced_neighbours(points[:, 0], speed, sorted(infeasible)):
             if (i, j) not in tried_cold:
                 tried_cold.add((i, j))
-                _solve(setup, nlps.cold, points, i, direction_name, (Start.NEIGHBOUR_COLD, results[j]["x"], None),
+                _solve(setup, solvers.cold, points, i, direction_name, (Start.NEIGHBOUR_COLD, results[j]["x"], None),
                        results, log)
 
 
@@ -189,7 +190,7 @@ def row_starts(x: np.ndarray, speed: np.ndarray, better_neighbour: bool = True) 
     return starts
 
 
-def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_name: str,
+def from_tighter(setup: Setup, solvers: RefineSolvers, points: np.ndarray, direction_name: str,
                  results: list[dict | None], tighter_rows: pd.DataFrame, tighter_trajectories: pd.DataFrame,
                  log=None) -> list[dict | None]:
     """A study's looser variant (`results` updated in place and returned): at every point where the
@@ -202,25 +203,25 @@ def from_tighter(setup: Setup, nlps: RefineNLPs, points: np.ndarray, direction_n
         i = int(np.argmin(np.hypot(points[:, 0] - row.com_x_m, points[:, 1] - row.com_y_m)))
         if np.hypot(*(points[i] - (row.com_x_m, row.com_y_m))) > 1e-9:
             continue  # not a point of this run's grid
-        x0 = stored_solution(nlps.near, rows, tighter_trajectories, direction_name, points[i])
+        x0 = stored_solution(solvers.near.transcription, rows, tighter_trajectories, direction_name, points[i])
         if x0 is None:
             continue
-        _solve(setup, nlps.near, points, i, direction_name, (Start.TIGHTER, x0, None), results, log)
-        if Mesh.of_row(row) == nlps.near.mesh:
-            candidate = stored_candidate(setup, nlps.near, points[i], direction, Start.TIGHTER_AS_STORED, x0)
+        _solve(setup, solvers.near, points, i, direction_name, (Start.TIGHTER, x0, None), results, log)
+        if Mesh.of_row(row) == solvers.near.mesh:
+            candidate = stored_candidate(setup, solvers.near, points[i], direction, Start.TIGHTER_AS_STORED, x0)
             results[i] = better_result(results[i], candidate, direction)
     return results
 
 
-def _solve(setup: Setup, problem: BSBProblem, points: np.ndarray, i: int, direction_name: str, start: tuple,
+def _solve(setup: Setup, solver: Solver, points: np.ndarray, i: int, direction_name: str, start: tuple,
            results: list[dict | None], log) -> dict:
     """Solve point i from `start` and keep the better of that and results[i] there (bsb.better_result);
     returns this start's own result."""
     direction = DIRECTIONS[direction_name]
-    result = solve_point(problem, setup.pin_model, points[i], direction, [start], setup.tolerances,
+    result = solve_point(solver, setup.pin_model, points[i], direction, [start], setup.tolerances,
                          setup.check_points_per_interval)
     if log:
-        log(f"{problem.contact.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
+        log(f"{solver.transcription.mode} {direction_name} x={points[i][0]:+.3f} from {start[0]}: {result['status']} "
             f"v={result['v_extreme_mps']:.4f} ({result['attempts'][-1]['return_status']}; {result['solve_s']:.2f} s)")
     results[i] = result if results[i] is None else better_result(results[i], result, direction)
     return result

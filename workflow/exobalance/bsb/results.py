@@ -11,7 +11,7 @@ import pandas as pd
 
 from exobalance.bsb import starts
 from exobalance.bsb.mesh import Mesh
-from exobalance.bsb.problem import BSBProblem
+from exobalance.bsb.transcription import Transcription
 
 RESULT_COLUMNS = ["mode", "direction", "com_x_m", "com_y_m", "status", "v_extreme_mps", "max_violation",
                   "worst_category", "final_vertical_reaction_N", "v_check_mps", "iterations", "solve_s", "starts",
@@ -19,15 +19,15 @@ RESULT_COLUMNS = ["mode", "direction", "com_x_m", "com_y_m", "status", "v_extrem
                   "check_points_per_interval"]
 
 
-def result_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict],
+def result_rows(transcription: Transcription, points: np.ndarray, direction_name: str, results: list[dict],
                 check_points_per_interval: int) -> pd.DataFrame:
     """One row per point: outcome, extreme velocity, check, work and mesh (RESULT_COLUMNS)."""
-    mesh, rows = problem.mesh, []
-    sensitivities = sensitivity_columns(problem)
+    mesh, rows = transcription.mesh, []
+    sensitivities = sensitivity_columns(transcription)
     for point, r in zip(points, results):
         c = r["check"] or {}
         sensitivity = r.get("limit_sensitivity") or {}
-        rows.append({"mode": problem.contact.mode, "direction": direction_name, "com_x_m": point[0],
+        rows.append({"mode": transcription.mode, "direction": direction_name, "com_x_m": point[0],
                      "com_y_m": point[1], "status": r["status"], "v_extreme_mps": r["v_extreme_mps"],
                      "max_violation": c.get("max_violation", np.nan), "worst_category": c.get("worst_category", ""),
                      "final_vertical_reaction_N": c.get("final_vertical_reaction_N", np.nan),
@@ -40,28 +40,28 @@ def result_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, re
     return pd.DataFrame(rows, columns=[*RESULT_COLUMNS, *sensitivities.values()])
 
 
-def sensitivity_columns(problem: BSBProblem) -> dict[str, str]:
+def sensitivity_columns(transcription: Transcription) -> dict[str, str]:
     """limit name -> its column of the result tables: d v_extreme / d ln(limit) (m/s) of the point's
-    value, from its solve's multipliers (BSBProblem.limit_sensitivities); NaN where the value is not
+    value, from its solve's multipliers (Transcription.limit_sensitivities); NaN where the value is not
     a solve's (a stored solution checked again) or the point is not balanced."""
-    return {name: f"dv_dln_{name}_mps" for name in problem.limit_names}
+    return {name: f"dv_dln_{name}_mps" for name in transcription.constraints.limit_names}
 
 
-def trajectory_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict]) -> pd.DataFrame:
+def trajectory_rows(transcription: Transcription, points: np.ndarray, direction_name: str, results: list[dict]) -> pd.DataFrame:
     """The trajectory of every solution kept (balanced, or the closest rejected one) at the
     collocation times: DH angles, rates, accelerations and, in double contact, the trailing wrench."""
-    t = problem.mesh.collocation_times()
+    t = transcription.mesh.collocation_times()
     frames = []
     for point, r in zip(points, results):
         if r["x"] is None:
             continue
-        states = problem.states(r["x"], t)
-        table = pd.DataFrame({"mode": problem.contact.mode, "direction": direction_name, "com_x_m": point[0],
+        states = transcription.states(r["x"], t)
+        table = pd.DataFrame({"mode": transcription.mode, "direction": direction_name, "com_x_m": point[0],
                               "com_y_m": point[1], "status": r["status"], "t_s": t})
         for values, suffix in zip(states, ("rad", "radps", "radps2")):
             for k in range(6):
                 table[f"theta_{k + 2}_{suffix}"] = values[:, k]
-        if problem.double:
+        if transcription.double:
             for k, name in enumerate(("trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm")):
                 table[name] = states[3][:, k]
         frames.append(table)
@@ -71,13 +71,13 @@ SWEEP_COLUMNS = ["status", "v_extreme_mps", "max_violation", "iterations", "solv
                  "horizon_s", "intervals", "points_per_interval", "grading"]
 
 
-def refined_rows(problem: BSBProblem, points: np.ndarray, direction_name: str, results: list[dict | None],
+def refined_rows(transcription: Transcription, points: np.ndarray, direction_name: str, results: list[dict | None],
                  check_points_per_interval: int, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     """One row per point (bsb.RESULT_COLUMNS): the refined result, or where there is none the
     sweep's row (`refined` False), with the sweep's outcome beside it (sweep_<column>)."""
     sweep = sweep_at(points, sweep_rows)
     done = np.array([r is not None for r in results], bool)
-    refined = result_rows(problem, points[done], direction_name, [r for r in results if r is not None],
+    refined = result_rows(transcription, points[done], direction_name, [r for r in results if r is not None],
                           check_points_per_interval)
     parts = [part.assign(refined=flag, order=np.flatnonzero(done == flag))
              for part, flag in ((refined, True), (sweep.loc[~done].reindex(columns=refined.columns), False)) if len(part)]
@@ -104,11 +104,11 @@ def sweep_at(points: np.ndarray, sweep_rows: pd.DataFrame) -> pd.DataFrame:
     return sweep
 
 
-def refined_trajectories(problem: BSBProblem, points: np.ndarray, direction_name: str,
+def refined_trajectories(transcription: Transcription, points: np.ndarray, direction_name: str,
                          results: list[dict | None]) -> pd.DataFrame:
     """bsb.trajectory_rows of the refined results (the others' are in the sweep's table)."""
     done = [r is not None for r in results]
-    return trajectory_rows(problem, points[done], direction_name, [r for r in results if r is not None])
+    return trajectory_rows(transcription, points[done], direction_name, [r for r in results if r is not None])
 
 FIRST_STEP_FIELDS = ["status", "v_extreme_mps", "best_start", "starts", "iterations", "solve_s"]
 
@@ -159,11 +159,11 @@ def first_step_results(table: pd.DataFrame, start_table: pd.DataFrame, points: n
 STATE_COLUMNS = [f"theta_{k}_rad" for k in range(2, 8)]
 
 
-def _stored_rows(problem: BSBProblem, trajectories: pd.DataFrame, direction: str, point) -> pd.DataFrame | None:
+def _stored_rows(transcription: Transcription, trajectories: pd.DataFrame, direction: str, point) -> pd.DataFrame | None:
     """The rows of the stored balanced solution at (direction, COM point), by time; None if none."""
     if trajectories.empty:  # (a sweep that kept no trajectory writes a table without the state columns)
         return None
-    rows = trajectories[(trajectories["mode"] == problem.contact.mode) & (trajectories["direction"] == direction)
+    rows = trajectories[(trajectories["mode"] == transcription.mode) & (trajectories["direction"] == direction)
                         & np.isclose(trajectories["com_x_m"], point[0]) & np.isclose(trajectories["com_y_m"], point[1])
                         & (trajectories["status"] == "balanced")]
     return None if rows.empty else rows.sort_values("t_s")
@@ -178,46 +178,46 @@ def solution_mesh(results: pd.DataFrame, direction: str, point) -> Mesh | None:
     return Mesh.of_row(at.iloc[0]) if len(at) else None
 
 
-def stored_solution(problem: BSBProblem, results: pd.DataFrame, trajectories: pd.DataFrame, direction: str,
+def stored_solution(transcription: Transcription, results: pd.DataFrame, trajectories: pd.DataFrame, direction: str,
                     point) -> np.ndarray | None:
     """The balanced solution at (direction, COM point) of a trajectories table (bsb.trajectory_rows,
     at the collocation times of its mesh, solution_mesh of its result table `results`) projected on
-    `problem`; None if there is none. On its own mesh the fit recovers the solution's decision
+    `transcription`; None if there is none. On its own mesh the fit recovers the solution's decision
     variables exactly."""
-    rows = _stored_rows(problem, trajectories, direction, point)
+    rows = _stored_rows(transcription, trajectories, direction, point)
     mesh = None if rows is None else solution_mesh(results, direction, point)
     if mesh is None:
         return None
     Q = rows[STATE_COLUMNS].to_numpy()
     basis = mesh.basis(rows["t_s"].to_numpy())
-    u = mesh.spline(np.linalg.lstsq(basis, np.array([problem.coordinates(q) for q in Q]), rcond=None)[0])
+    u = mesh.spline(np.linalg.lstsq(basis, np.array([transcription.constraints.coordinates(q) for q in Q]), rcond=None)[0])
     w = None
-    if problem.double:
+    if transcription.double:
         wrench = rows[["trailing_fx_N", "trailing_fy_N", "trailing_moment_Nm"]].to_numpy()
         w = mesh.spline(np.linalg.lstsq(basis, wrench, rcond=None)[0])
-    return _fit(problem, u, w, mesh.horizon)
+    return _fit(transcription, u, w, mesh.horizon)
 
 
-def stored_final_configuration(problem: BSBProblem, trajectories: pd.DataFrame, direction: str,
+def stored_final_configuration(transcription: Transcription, trajectories: pd.DataFrame, direction: str,
                                point) -> np.ndarray | None:
     """The configuration q (6) in which the stored balanced solution at (direction, COM point) comes
     to rest (its state at t_f); None if there is none."""
-    rows = _stored_rows(problem, trajectories, direction, point)
+    rows = _stored_rows(transcription, trajectories, direction, point)
     return None if rows is None else rows[STATE_COLUMNS].to_numpy()[-1]
 
 
-def project(problem: BSBProblem, previous: BSBProblem, x: np.ndarray) -> np.ndarray:
-    """Decision variables of `problem` whose splines are the least-squares fit, on its collocation
+def project(transcription: Transcription, previous: Transcription, x: np.ndarray) -> np.ndarray:
+    """Decision variables of `transcription` whose splines are the least-squares fit, on its collocation
     times, of the solution x of `previous` (times beyond the previous horizon keep its end state)."""
-    return _fit(problem, *previous.splines(x), previous.mesh.horizon)
+    return _fit(transcription, *previous.splines(x), previous.mesh.horizon)
 
 
-def _fit(problem: BSBProblem, u, w, horizon: float) -> np.ndarray:
-    """Decision variables of `problem` fitting the splines u (and the trailing wrench w) in the
+def _fit(transcription: Transcription, u, w, horizon: float) -> np.ndarray:
+    """Decision variables of `transcription` fitting the splines u (and the trailing wrench w) in the
     least-squares sense on its collocation times (beyond `horizon`: their end values)."""
-    t = problem.mesh.collocation_times()
+    t = transcription.mesh.collocation_times()
     t_old = np.minimum(t, horizon)
-    basis = problem.mesh.basis(t)
+    basis = transcription.mesh.basis(t)
     parts = [np.linalg.lstsq(basis, u(t_old), rcond=None)[0].T.ravel()]
     if w is not None:
         parts.append(np.linalg.lstsq(basis, w(t_old), rcond=None)[0].T.ravel())

@@ -9,23 +9,22 @@ import numpy as np
 import pandas as pd
 
 from exobalance.bsb.check import Tolerances
+from exobalance.bsb.constraints import ContactLimits, Margins, ModeConstraints, Robot
 from exobalance.bsb.linear_solver import LinearSolver
 from exobalance.bsb.mesh import Mesh, Meshes
-from exobalance.bsb.problem import BSBProblem, ContactLimits, Margins
+from exobalance.bsb.solver import Solver
+from exobalance.bsb.transcription import Transcription
 from exobalance.mina import actuator, model, pinocchio_model
 from exobalance.mina.chain import PlanarChain
-from exobalance.mina.workspace import ContactGeometry, ContactKinematics
+from exobalance.mina.workspace import ContactGeometry
 
 
 @dataclass(frozen=True)
 class Setup:
     """Everything the NLPs of one run share, from the tables and the config's model, actuator,
-    workspace and bsb sections, its meshes among them; `problem(mode, mesh)` builds one NLP."""
-    chain: PlanarChain
-    joints: list
-    actuator: object  # the joint actuator model (actuator.joint_actuator)
-    geometry: ContactGeometry
-    limits: ContactLimits
+    workspace and bsb sections, its meshes among them; `transcription(mode, mesh)` builds one NLP,
+    `solver(...)` IPOPT on it."""
+    robot: Robot
     pin_model: object
     tolerances: object
     check_points_per_interval: int
@@ -48,21 +47,22 @@ class Setup:
             geometry.heel_a, geometry.toe_b, params.lengths[0], geometry.patch_c))
         tolerances = Tolerances(**bsb["tolerances"])
         retry = bsb["retry_constraint_margin"]
-        return cls(PlanarChain(params), joints, joint_actuator, geometry, limits, pin_model, tolerances,
+        return cls(Robot(PlanarChain(params), joints, joint_actuator, geometry, limits), pin_model, tolerances,
                    bsb["check_points_per_interval"],
                    {"ipopt.max_iter": bsb["max_iterations"], "ipopt.max_wall_time": float(bsb["max_wall_time_s"])},
                    Margins.of(tolerances, bsb["constraint_margin"]), Margins.of(tolerances, retry) if retry else None,
                    LinearSolver.from_config(bsb), Meshes.from_config(bsb))
 
-    def problem(self, mode: str, mesh: Mesh, assembly: str = "compiled", linear_solver: LinearSolver | None = None,
-                hard_time_limit_s: float | None = None, **ipopt_options) -> BSBProblem:
-        """The NLP of `mode` on `mesh`, with the config's linear solver unless `linear_solver` is given
-        (hard_time_limit_s: BSBProblem's)."""
-        contact = ContactKinematics(self.chain, self.geometry, mode)
-        return BSBProblem(self.chain, self.joints, self.actuator, contact, self.geometry, self.limits, mesh,
-                          {**self.ipopt_options, **ipopt_options}, self.margins, assembly, self.retry_margins,
-                          linear_solver or self.linear_solver, hard_time_limit_s=hard_time_limit_s)
+    def transcription(self, mode: str, mesh: Mesh, assembly: str = "compiled") -> Transcription:
+        """The NLP of `mode` on `mesh`, within the config's margins (and its retry margins)."""
+        return Transcription(ModeConstraints(self.robot, mode), mesh, self.margins, self.retry_margins, assembly)
 
+    def solver(self, transcription: Transcription, linear_solver: LinearSolver | None = None,
+               hard_time_limit_s: float | None = None, **ipopt_options) -> Solver:
+        """IPOPT on `transcription` with the config's options updated by `ipopt_options`, and the
+        config's linear solver unless `linear_solver` is given (hard_time_limit_s: Solver's)."""
+        return Solver(transcription, linear_solver or self.linear_solver, {**self.ipopt_options, **ipopt_options},
+                      hard_time_limit_s)
 
 
 def grid_points(grid: pd.DataFrame, bsb: dict, stride: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -121,17 +121,19 @@ def near_start_options(bsb: dict, limits: dict) -> dict:
 
 
 @dataclass
-class RefineNLPs:
-    """The NLP on a converged mesh, built twice: IPOPT's options are fixed when it is built."""
-    near: BSBProblem  # for starts near an optimum (near_start_options)
-    cold: BSBProblem  # for the static starts: the sweep's adaptive barrier
+class RefineSolvers:
+    """IPOPT on the NLP on a converged mesh, with two sets of options."""
+    near: Solver  # for starts near an optimum (near_start_options)
+    cold: Solver  # for the static starts: the sweep's adaptive barrier
     rest_start: bool = False  # also the static start at the sweep optimum's final configuration
     better_neighbour: bool = True  # the pass along the row also starts from each better neighbour
 
 
-def refine_problems(setup: Setup, bsb: dict, mode: str) -> RefineNLPs:
-    """The refinement's NLPs on the converged mesh, with its iteration and time limits (bsb.refine)."""
-    mesh, limits = setup.meshes.refine[mode], bsb["refine"]
+def refine_solvers(setup: Setup, bsb: dict, mode: str) -> RefineSolvers:
+    """The refinement's solvers on the converged mesh's NLP, with its iteration and time limits
+    (bsb.refine)."""
+    transcription, limits = setup.transcription(mode, setup.meshes.refine[mode]), bsb["refine"]
     cold = {"ipopt.max_iter": int(limits["max_iterations"]), "ipopt.max_wall_time": float(limits["max_wall_time_s"])}
-    return RefineNLPs(setup.problem(mode, mesh, **near_start_options(bsb, limits)), setup.problem(mode, mesh, **cold),
-                      mode in limits["rest_start_modes"], mode in limits["better_neighbour_modes"])
+    return RefineSolvers(setup.solver(transcription, **near_start_options(bsb, limits)),
+                         setup.solver(transcription, **cold), mode in limits["rest_start_modes"],
+                         mode in limits["better_neighbour_modes"])

@@ -14,19 +14,19 @@ from exobalance.bsb.check import check
 from exobalance.core.processes import die_with_parent
 from exobalance.bsb.starts import Start, record
 
-if TYPE_CHECKING:  # (problem imports this module)
-    from exobalance.bsb.problem import BSBProblem
+if TYPE_CHECKING:
     from exobalance.bsb.setup import Setup
+    from exobalance.bsb.solver import Solver
 
 INFEASIBLE = ("Infeasible_Problem_Detected",)
 # IPOPT's statuses of a breakdown in its step computation, where another linear solver may go on
 BREAKDOWNS = ("Error_In_Step_Computation", "Restoration_Failed", "Invalid_Number_Detected", "Internal_Error")
 
 
-def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> None:
+def _solve_in_child(solver: Solver, connection, args, parent_pid: int) -> None:
     die_with_parent(parent_pid)
     try:
-        result = problem.solve(*args)
+        result = solver.solve(*args)
         result["multipliers"] = tuple(np.asarray(m).ravel() for m in result["multipliers"])
         connection.send(result)
     except Exception as err:  # sent to the parent, which records it as this start's failure
@@ -35,22 +35,22 @@ def _solve_in_child(problem: BSBProblem, connection, args, parent_pid: int) -> N
         connection.close()
 
 
-def guarded_solve(problem: BSBProblem, *args) -> dict:
-    """problem.solve(*args) in a forked child process (it inherits the built NLP), killed after
-    `problem.hard_time_limit` seconds: a solve that hangs inside the linear algebra (where IPOPT's
+def guarded_solve(solver: Solver, *args) -> dict:
+    """solver.solve(*args) in a forked child process (it inherits the built NLP), killed after
+    `solver.hard_time_limit` seconds: a solve that hangs inside the linear algebra (where IPOPT's
     own time limit is never checked) or kills its process fails this start only. An exception
     in the solve is raised here; a timeout or a dead child raise RuntimeError."""
-    if not np.isfinite(problem.hard_time_limit):
-        return problem.solve(*args)
+    if not np.isfinite(solver.hard_time_limit):
+        return solver.solve(*args)
     context = multiprocessing.get_context("fork")
     receiver, sender = context.Pipe(duplex=False)
-    child = context.Process(target=_solve_in_child, args=(problem, sender, args, os.getpid()), daemon=True)
+    child = context.Process(target=_solve_in_child, args=(solver, sender, args, os.getpid()), daemon=True)
     start = time.perf_counter()
     child.start()
     sender.close()
     try:
-        if not receiver.poll(problem.hard_time_limit):
-            raise RuntimeError(f"hard time limit: no result after {problem.hard_time_limit:g} s")
+        if not receiver.poll(solver.hard_time_limit):
+            raise RuntimeError(f"hard time limit: no result after {solver.hard_time_limit:g} s")
         try:
             result = receiver.recv()
         except EOFError:
@@ -67,7 +67,7 @@ def guarded_solve(problem: BSBProblem, *args) -> dict:
     return result
 
 
-def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts: list[tuple],
+def solve_point(solver: Solver, pin_model, point, direction: float, starts: list[tuple],
                 tolerances, check_points_per_interval: int) -> dict:
     """Solve from each start (kind, x0, multipliers or None) and keep the best solution that
     passes the independent check. If the best optimum fails the check (between the collocation
@@ -82,7 +82,7 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     restoration failure, a solution that fails the check)."""
     attempts = []
 
-    def attempt(name, x0, multipliers, bounds=None, nlp=problem, monotone=False):
+    def attempt(name, x0, multipliers, bounds=None, nlp=solver, monotone=False):
         start = time.perf_counter()
         try:
             result = guarded_solve(nlp, point, direction, x0, multipliers, bounds, monotone)
@@ -93,17 +93,17 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
         result["start"], result["bounds"] = name, bounds
         attempts.append(result)
         if result["success"]:
-            result["check"] = check(nlp, pin_model, result["x"], point, check_points_per_interval, tolerances)
+            result["check"] = check(nlp.transcription, pin_model, result["x"], point, check_points_per_interval, tolerances)
 
     for name, x0, multipliers in starts:
         attempt(name, x0, multipliers)
     optimum = max((a for a in attempts if "check" in a), key=lambda a: a["v"] * direction, default=None)
-    if problem.retry_margins is not None and optimum is not None and not _passes(optimum):
-        retry(problem, optimum, tolerances, attempt, attempts)
+    if solver.transcription.retry_margins is not None and optimum is not None and not _passes(optimum):
+        retry(solver, optimum, tolerances, attempt, attempts)
     passed = [a for a in attempts if _passes(a)]
     broken = [x0 for (_, x0, _), a in zip(starts, attempts) if a["return_status"] in BREAKDOWNS]
-    if not passed and broken and problem.linear_solver.name == "condensed":
-        attempt(Start.MUMPS, broken[0], None, nlp=problem.with_mumps())
+    if not passed and broken and solver.linear_solver.name == "condensed":
+        attempt(Start.MUMPS, broken[0], None, nlp=solver.with_mumps())
         passed = [a for a in attempts[-1:] if _passes(a)]
     best = max(passed, key=lambda a: a["v"] * direction, default=None)
     work = {"starts": len(attempts), "iterations": sum(a["iterations"] for a in attempts),
@@ -112,7 +112,8 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
     if best is not None:
         return {**work, "status": "balanced", "v_extreme_mps": best["v"], "best_start": best["start"],
                 "x": best["x"], "multipliers": best["multipliers"], "bounds": best["bounds"], "check": best["check"],
-                "limit_sensitivity": problem.limit_sensitivities(best["x"], best["multipliers"][1], direction)}
+                "limit_sensitivity": solver.transcription.limit_sensitivities(best["x"], best["multipliers"][1],
+                                                                              direction)}
     infeasible = all(a["return_status"] in INFEASIBLE for a in attempts)
     checked = [a for a in attempts if "check" in a]
     closest = min(checked, key=lambda a: a["check"]["max_violation"]) if checked else None
@@ -124,15 +125,15 @@ def solve_point(problem: BSBProblem, pin_model, point, direction: float, starts:
 LOCAL_RETRY_ROUNDS = 2
 
 
-def retry(problem: BSBProblem, optimum: dict, tolerances, attempt, attempts: list) -> None:
+def retry(solver: Solver, optimum: dict, tolerances, attempt, attempts: list) -> None:
     """Solve a point's optimum that failed the check again from itself (with its multipliers),
     first inside larger margins only in the knot intervals where it failed: as many tolerances
     more as its violation there, the margin that would just make up for the overshoot between the
-    points were it unchanged (problem.local_retry_bounds); if that solution fails too, from it
+    points were it unchanged (Transcription.local_retry_bounds); if that solution fails too, from it
     with its own violations added, at most LOCAL_RETRY_ROUNDS times. Violations between the
     collocation points are local, so margins raised only there keep the optimum
     (docs/measurements.md#local-retry-margins). Last, if no
-    local round passed, inside the retry margins everywhere (problem.retry_bounds), from the
+    local round passed, inside the retry margins everywhere (Transcription.retry_bounds), from the
     optimum. Every round is start 'retry'; one whose adaptive barrier solve returns no solution is
     solved again with the monotone barrier ('retry_monotone'). `attempt`, `attempts`: solve_point's."""
 
@@ -142,16 +143,16 @@ def retry(problem: BSBProblem, optimum: dict, tolerances, attempt, attempts: lis
             attempt(Start.RETRY_MONOTONE, x0["x"], x0["multipliers"], bounds, monotone=True)
         return _passes(attempts[-1])
 
-    extra, latest = np.zeros(problem.mesh.intervals), optimum
+    extra, latest = np.zeros(solver.mesh.intervals), optimum
     for _ in range(LOCAL_RETRY_ROUNDS):
         violation = latest["check"]["interval_violation"]
         extra = extra + np.where(violation > 1.0, violation, 0.0)
-        if solved(latest, problem.local_retry_bounds(extra, tolerances)):
+        if solved(latest, solver.transcription.local_retry_bounds(extra, tolerances)):
             return
         if "check" not in attempts[-1]:
             break
         latest = attempts[-1]
-    solved(optimum, problem.retry_bounds)
+    solved(optimum, solver.transcription.retry_bounds)
 
 
 def _passes(attempt: dict) -> bool:
@@ -171,13 +172,14 @@ def better_result(a: dict, b: dict, direction: float) -> dict:
     return {**b, **work, "status": status}
 
 
-def stored_candidate(setup: Setup, problem: BSBProblem, point, direction: float, name: str, x: np.ndarray) -> dict:
-    """A stored solution x of `problem` itself as a bsb.solve_point result, not solved again:
+def stored_candidate(setup: Setup, solver: Solver, point, direction: float, name: str, x: np.ndarray) -> dict:
+    """A stored solution x of `solver` itself as a bsb.solve_point result, not solved again:
     'balanced' if it passes the independent check (its v from the NLP's objective), else a
     solver failure; no IPOPT iterations (its seconds are the check's)."""
     start = time.perf_counter()
-    result_check = check(problem, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
-    v = -float(problem.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
+    t = solver.transcription
+    result_check = check(t, setup.pin_model, x, point, setup.check_points_per_interval, setup.tolerances)
+    v = -float(t.boundary(x, np.r_[point, direction])[0]) * direction  # the objective: -d * COM X velocity
     balanced = result_check["max_violation"] <= 1.0
     seconds = time.perf_counter() - start
     attempt = record({"start": name, "return_status": "not_solved", "iterations": 0, "v": v, "check": result_check,
