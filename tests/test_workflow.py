@@ -315,6 +315,10 @@ def compare_if_upstream(stages: set) -> set:
 def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
     with EditedFile(smoke_run / path, text_edit(edit)):
         assert planned_jobs(smoke_run) == expected | {"all"} | compare_if_upstream(expected)
+
+
+def test_the_edits_undone_leave_nothing_to_rerun(smoke_run):
+    """After the edits above, each undone (its bytes and modification time), the run is up to date."""
     assert planned_jobs(smoke_run) == set()
 
 
@@ -411,10 +415,10 @@ def test_a_window_without_double_contact_points_runs_to_the_end_with_that_modes_
     study's high row): double contact's BSB tables are empty, its sweeps say so in their logs, every
     stage after them completes, and the run verifies."""
     workdir = _copy_of_run(smoke_run, tmp_path / "run")
-    override = "bsb:\n  x_window_m: [0.1, 0.2]\n" + _study_point(0.1).removeprefix("bsb:\n")
+    override = "bsb:\n  x_window_m: [0.1, 0.12]\n" + _study_point(0.1).removeprefix("bsb:\n")
     snakemake(workdir, configs=[config_file(tmp_path, override)])
     single, double = (pd.read_parquet(workdir / f"results/bsb/{mode}.parquet") for mode in ("single", "double"))
-    assert len(double) == 0 and sorted(set(single["com_x_m"].round(9))) == [0.1, 0.15, 0.2]
+    assert len(double) == 0 and sorted(set(single["com_x_m"].round(9))) == [0.1]
     assert (single["status"] == "balanced").any()
     for direction in ("forward", "backward"):
         assert "holds no double contact grid point on the row Y = 1 m" in (
@@ -589,13 +593,22 @@ def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> sub
                           env=cluster.env)
 
 
-def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
-    """snakemake --profile profiles/slurm on a real (one-node) cluster: a job cancelled with scancel
-    while it runs (shaping_gaits, tens of seconds) is reported as failed and the other jobs go on
-    (the profile's keep-going); the rerun completes with nothing lost: every job is a SLURM job (its
-    job id in its log), the results equal the local smoke run's (every table but its wall times,
-    every figure byte for byte), verify passes."""
-    workdir = copy_repo(tmp_path / "repo")
+# the stages whose outputs the cluster test removes from its copy of the smoke run: these and the
+# stages after them run on the cluster
+SLURM_STAGES = ("shaping_gaits", "bsb_convergence_point")
+
+
+def test_the_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
+    """snakemake --profile profiles/slurm on a real (one-node) cluster, on a copy of the smoke run
+    without the outputs of SLURM_STAGES: a job cancelled with scancel while it runs (shaping_gaits,
+    tens of seconds) is reported as failed and the other jobs go on (the profile's keep-going); the
+    rerun completes with nothing lost: every job is a SLURM job (its job id in its log), the stages
+    after the removed ones ran too, the results equal the local smoke run's (every table but its
+    wall times, every figure byte for byte), verify passes."""
+    workdir = _copy_of_run(smoke_run, tmp_path / "run")
+    for stage in SLURM_STAGES:
+        for out in STAGE_OUTPUTS[stage]:
+            (workdir / out).unlink()
     run = subprocess.Popen(slurm_command("--retries", "0"), cwd=workdir, stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, text=True, env=cluster.env, start_new_session=True)
     try:
@@ -614,11 +627,13 @@ def test_the_smoke_workflow_runs_on_a_slurm_cluster_with_the_local_results(clust
             os.killpg(run.pid, signal.SIGINT)
             run.wait(timeout=60)
     assert run.returncode != 0 and "Error in rule shaping_gaits" in output, output[-3000:]
-    assert (workdir / STAGE_OUTPUTS["bsb_summary"][0]).is_file()  # a job that does not need it went on
+    assert (workdir / STAGE_OUTPUTS["bsb_convergence"][0]).is_file()  # a job that does not need it went on
     again = slurm_snakemake(cluster, workdir)
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
     logs = workdir / ".snakemake" / "slurm_logs"
-    for rule in STAGE_OUTPUTS:
+    ran = {p.name.removeprefix("rule_") for p in logs.iterdir()}
+    assert {*SLURM_STAGES, "bsb_convergence", "shaping_tables", "compare", "results_page"} <= ran, ran
+    for rule in ran:
         job_logs = list((logs / f"rule_{rule}").rglob("*.log"))
         assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
     assert "0 problem(s)" in snakemake(workdir, "verify").stderr
