@@ -33,12 +33,13 @@ study: setup
 	$(BIN)/snakemake results/studies/$(STUDY)/MANIFEST.study.sha256 --profile profiles/local --cores $(CORES) \
 		--configfile config/config.yaml config/studies/$(STUDY).yaml
 
+# The whole suite on $(CORES) pytest-xdist workers (a test group that shares a run stays on one worker)
 test: setup
-	$(BIN)/pytest
+	$(BIN)/pytest -n $(CORES) --dist loadgroup
 
 # The edit loop's tier: every module's unit tests, without the workflow runs and long solves (pytest -m slow)
 test-fast: setup
-	$(BIN)/pytest -m "not slow"
+	$(BIN)/pytest -n $(CORES) -m "not slow"
 
 verify: setup
 	$(BIN)/snakemake --cores 1 verify

@@ -1,5 +1,10 @@
 """The whole workflow on the smoke config, in a copy of the repository: outputs, provenance,
-manifests, what reruns after an edit, and errors before any job runs."""
+manifests, what reruns after an edit, and errors before any job runs.
+
+The smoke run is made once per session (`smoke_run`, shared by pytest-xdist's workers) and only
+read; the tests that run Snakemake in place or edit files share a copy of it (`smoke_workdir`) and
+one worker (the xdist group IN_PLACE); every other run works in a copy of its own."""
+import fcntl
 import os
 import re
 import shutil
@@ -83,11 +88,31 @@ def planned_jobs(workdir: Path, *args, configs=()) -> set[str]:
     return {m.group(1) for m in re.finditer(r"^(\w+)\s+\d+\s*$", table, re.M)} - {"job"}
 
 
-@pytest.fixture(scope="module")
+IN_PLACE = pytest.mark.xdist_group("in_place")  # the tests that run Snakemake in smoke_workdir, on one worker
+STUDY = pytest.mark.xdist_group("study")  # the tests of study_run, on one worker (it is made once per worker)
+
+
+@pytest.fixture(scope="session")
 def smoke_run(tmp_path_factory):
-    workdir = copy_repo(tmp_path_factory.mktemp("smoke") / "repo")
-    snakemake(workdir)
+    """The smoke workflow's run in a copy of the repository, made once for all xdist workers (the
+    first makes it under a lock, the others wait for it); read only."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the folder the workers' temporary folders share
+    workdir, done = root / "smoke" / "repo", root / "smoke" / "done"
+    with open(root / "smoke.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            shutil.rmtree(workdir.parent, ignore_errors=True)
+            snakemake(copy_repo(workdir))
+            done.touch()
     return workdir
+
+
+@pytest.fixture(scope="module")
+def smoke_workdir(smoke_run, tmp_path_factory):
+    """A copy of the smoke run for the tests that run Snakemake in place or edit its files (IN_PLACE)."""
+    return _copy_of_run(smoke_run, tmp_path_factory.mktemp("in_place") / "run")
 
 
 class EditedFile:
@@ -110,23 +135,25 @@ def text_edit(edit):
     return lambda data: edit(data.decode()).encode()
 
 
-def test_smoke_run_writes_every_output(smoke_run):
+@IN_PLACE
+def test_smoke_run_writes_every_output(smoke_workdir):
     for outputs in STAGE_OUTPUTS.values():
         for out in outputs:
-            assert (smoke_run / out).is_file(), out
+            assert (smoke_workdir / out).is_file(), out
     for extra in ("results/model/mina_v2_equivalent.urdf", "results/compare/paper_vs_ours.md",
                   "results/compare/key_results.md", "results/page/results.md",
                   *(f"results/figures/{fig}.{ext}" for fig in FIGURES for ext in ("pdf", "png"))):
-        assert (smoke_run / extra).stat().st_size > 0
-    assert planned_jobs(smoke_run) == set()
+        assert (smoke_workdir / extra).stat().st_size > 0
+    assert planned_jobs(smoke_workdir) == set()
 
 
-def test_report_registers_every_figure_and_table(smoke_run):
+@IN_PLACE
+def test_report_registers_every_figure_and_table(smoke_workdir):
     """The zipped report holds exactly the registered files: every figure and table, no manifest."""
-    snakemake(smoke_run, "--report", "results/report.zip")
-    with zipfile.ZipFile(smoke_run / "results/report.zip") as report:
+    snakemake(smoke_workdir, "--report", "results/report.zip")
+    with zipfile.ZipFile(smoke_workdir / "results/report.zip") as report:
         files = {Path(name).name for name in report.namelist() if "/data/raw/" in name}
-    produced = {p.name for p in (smoke_run / "results").rglob("*") if p.suffix in (".parquet", ".pdf", ".png")}
+    produced = {p.name for p in (smoke_workdir / "results").rglob("*") if p.suffix in (".parquet", ".pdf", ".png")}
     assert produced <= files
     assert {"mina_v2_equivalent.urdf", "paper_vs_ours.md"} <= files  # compare's and bsb_summary's
     assert "MANIFEST.sha256" not in files
@@ -243,15 +270,16 @@ def test_outputs_carry_provenance(smoke_run):
     assert provenance.read_provenance(smoke_run / STAGE_OUTPUTS["actuator"][1])["params"]["limit_samples"] == 11
 
 
-def test_verify_passes_then_names_a_changed_file(smoke_run):
-    ok = snakemake(smoke_run, "verify")
+@IN_PLACE
+def test_verify_passes_then_names_a_changed_file(smoke_workdir):
+    ok = snakemake(smoke_workdir, "verify")
     assert "0 problem(s)" in ok.stderr
-    target = smoke_run / "results/actuator/joint_limits.parquet"
+    target = smoke_workdir / "results/actuator/joint_limits.parquet"
     with EditedFile(target, lambda data: data + b"x"):
-        bad = snakemake(smoke_run, "verify", check=False)
+        bad = snakemake(smoke_workdir, "verify", check=False)
     assert bad.returncode != 0
     assert "results/actuator/joint_limits.parquet: changed since it was written" in bad.stderr
-    assert "0 problem(s)" in snakemake(smoke_run, "verify").stderr
+    assert "0 problem(s)" in snakemake(smoke_workdir, "verify").stderr
 
 
 def _bump_first_number(column):
@@ -282,6 +310,7 @@ def compare_if_upstream(stages: set) -> set:
     return stages | ({"results_page"} if stages & page_inputs else set())
 
 
+@IN_PLACE
 @pytest.mark.parametrize("path, edit, expected", [
     ("config/tables/mina_v2/lla_gear_ratio_data.csv", _bump_first_number("gear_ratio"), {ACTUATOR} | BSB),
     ("config/tables/mina_v2/table2_links.csv", _bump_first_number("human_mass_kg"), {MODEL, WORKSPACE, GAIT} | BSB),
@@ -312,14 +341,15 @@ def compare_if_upstream(stages: set) -> set:
     ("config/tables/energy_shaping/table5_pe_shaping_model.csv", _bump_first_number("thigh_mass_kg"), {"pe_shaping"}),
     ("config/tables/energy_shaping/actuator_generations.csv", _bump_first_number("motor_peak_torque_Nm"), {DESIGNS}),
 ])
-def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_run, path, edit, expected):
-    with EditedFile(smoke_run / path, text_edit(edit)):
-        assert planned_jobs(smoke_run) == expected | {"all"} | compare_if_upstream(expected)
+def test_an_edit_reruns_exactly_the_stages_that_depend_on_it(smoke_workdir, path, edit, expected):
+    with EditedFile(smoke_workdir / path, text_edit(edit)):
+        assert planned_jobs(smoke_workdir) == expected | {"all"} | compare_if_upstream(expected)
 
 
-def test_the_edits_undone_leave_nothing_to_rerun(smoke_run):
+@IN_PLACE
+def test_the_edits_undone_leave_nothing_to_rerun(smoke_workdir):
     """After the edits above, each undone (its bytes and modification time), the run is up to date."""
-    assert planned_jobs(smoke_run) == set()
+    assert planned_jobs(smoke_workdir) == set()
 
 
 def config_file(tmp_path, text: str) -> Path:
@@ -328,9 +358,10 @@ def config_file(tmp_path, text: str) -> Path:
     return path
 
 
-def test_a_physics_config_value_reruns_only_its_stage(smoke_run, tmp_path):
+@IN_PLACE
+def test_a_physics_config_value_reruns_only_its_stage(smoke_workdir, tmp_path):
     override = config_file(tmp_path, "physics:\n  gravity_mps2: 9.81\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "results_page",
+    assert planned_jobs(smoke_workdir, configs=[override]) == {MODEL, WORKSPACE, GAIT, "compare", "results_page",
                                                            "all"} | BSB
 
 
@@ -383,14 +414,15 @@ BAD_INPUTS = {  # case: (override text, or a function of tmp_path giving it; the
 }
 
 
+@IN_PLACE
 @pytest.mark.parametrize("case", BAD_INPUTS)
-def test_bad_input_stops_with_its_message_and_leaves_no_partial_output(smoke_run, tmp_path, case):
+def test_bad_input_stops_with_its_message_and_leaves_no_partial_output(smoke_workdir, tmp_path, case):
     """Each bad input stops the run with a message naming the key or file and the rule: before any
     job where the config alone decides it, else at the first stage that has the workspace grid
     (its log holds the message); either way every manifest's files are intact afterwards."""
     text, message, stage = BAD_INPUTS[case]
     override = config_file(tmp_path, text(tmp_path) if callable(text) else text)
-    workdir = smoke_run if stage is None else _copy_of_run(smoke_run, tmp_path / "run")
+    workdir = smoke_workdir if stage is None else _copy_of_run(smoke_workdir, tmp_path / "run")
     before = _files(workdir / "results")
     done = snakemake(workdir, configs=[override], check=False)
     said = done.stdout + done.stderr
@@ -432,25 +464,27 @@ def _copy_of_run(workdir: Path, dest: Path) -> Path:
     return dest
 
 
-def test_a_missing_compiler_stops_before_any_job(smoke_run, tmp_path):
+@IN_PLACE
+def test_a_missing_compiler_stops_before_any_job(smoke_workdir, tmp_path):
     env = {"CC": "no-such-cc", "EXOBALANCE_CACHE": str(tmp_path / "cache")}
-    done = snakemake(smoke_run, "--forceall", check=False, env=env)
+    done = snakemake(smoke_workdir, "--forceall", check=False, env=env)
     message = done.stdout + done.stderr
     assert done.returncode != 0
     assert "before any job: the C compiler 'no-such-cc'" in message and "apt-get install gcc" in message
     assert "localrule" not in message and "rule model" not in message
 
 
-def test_measured_gait_feeds_the_same_stage(smoke_run, tmp_path):
+@IN_PLACE
+def test_measured_gait_feeds_the_same_stage(smoke_workdir, tmp_path):
     """gait.source: measured reads the example trajectories and writes the same tables."""
     override = config_file(tmp_path, "gait:\n  source: measured\n")
-    assert planned_jobs(smoke_run, configs=[override]) == {GAIT, "compare", "results_page", "all"} | SUMMARY
+    assert planned_jobs(smoke_workdir, configs=[override]) == {GAIT, "compare", "results_page", "all"} | SUMMARY
     workdir = copy_repo(tmp_path / "repo")
-    shutil.copytree(smoke_run / "results" / "workspace", workdir / "results" / "workspace")
+    shutil.copytree(smoke_workdir / "results" / "workspace", workdir / "results" / "workspace")
     snakemake(workdir, "results/gait/checks.parquet", "--touch")  # the copied workspace counts as up to date
     snakemake(workdir, "results/gait/checks.parquet", "--force", configs=[override])
     com = pd.read_parquet(workdir / "results/gait/com_trajectory.parquet")
-    generated = pd.read_parquet(smoke_run / "results/gait/com_trajectory.parquet")
+    generated = pd.read_parquet(smoke_workdir / "results/gait/com_trajectory.parquet")
     assert len(com) == 30 and set(com.phase) == {"transfer", "swing"}  # the 20 Hz example
     assert com.com_y_m.mean() == pytest.approx(generated.com_y_m.mean(), abs=0.005)
     meta = provenance.read_provenance(workdir / "results/gait/checks.parquet")
@@ -595,16 +629,16 @@ def slurm_snakemake(cluster, workdir: Path, *args, timeout: float = 1800) -> sub
 
 # the stages whose outputs the cluster test removes from its copy of the smoke run: these and the
 # stages after them run on the cluster
-SLURM_STAGES = ("shaping_gaits", "bsb_convergence_point")
+SLURM_STAGES = ("shaping_gaits", "bsb_convergence_point", "bsb_convergence")
 
 
 def test_the_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, smoke_run, tmp_path):
     """snakemake --profile profiles/slurm on a real (one-node) cluster, on a copy of the smoke run
     without the outputs of SLURM_STAGES: a job cancelled with scancel while it runs (shaping_gaits,
-    tens of seconds) is reported as failed and the other jobs go on (the profile's keep-going); the
-    rerun completes with nothing lost: every job is a SLURM job (its job id in its log), the stages
-    after the removed ones ran too, the results equal the local smoke run's (every table but its
-    wall times, every figure byte for byte), verify passes."""
+    tens of seconds) is reported as failed and the other jobs go on (the profile's keep-going: the
+    convergence study completes); the rerun completes with nothing lost: every job is a SLURM job
+    (its job id in its log), the stages after the removed ones ran too, the results equal the local
+    smoke run's (every table but its wall times, every figure byte for byte), verify passes."""
     workdir = _copy_of_run(smoke_run, tmp_path / "run")
     for stage in SLURM_STAGES:
         for out in STAGE_OUTPUTS[stage]:
@@ -632,7 +666,7 @@ def test_the_workflow_runs_on_a_slurm_cluster_with_the_local_results(cluster, sm
     assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
     logs = workdir / ".snakemake" / "slurm_logs"
     ran = {p.name.removeprefix("rule_") for p in logs.iterdir()}
-    assert {*SLURM_STAGES, "bsb_convergence", "shaping_tables", "compare", "results_page"} <= ran, ran
+    assert {*SLURM_STAGES, "shaping_tables", "pe_shaping", "results_page"} <= ran, ran
     for rule in ran:
         job_logs = list((logs / f"rule_{rule}").rglob("*.log"))
         assert job_logs and all(re.fullmatch(r"\d+", p.stem) for p in job_logs), rule  # named by SLURM job id
@@ -670,6 +704,7 @@ def _study_table(workdir, study, name):
     return pd.read_parquet(workdir / f"results/studies/{study}/{name}.parquet")
 
 
+@STUDY
 def test_a_study_solves_its_new_variants_and_reads_the_paper_runs_results(study_run):
     assert sorted(p.name for p in (study_run / "results/studies/friction").iterdir() if p.is_dir()) == ["mu_0.5", "mu_1.2"]
     assert sorted(p.name for p in (study_run / "results/studies/actuators").iterdir() if p.is_dir()) == [
@@ -688,6 +723,7 @@ def test_a_study_solves_its_new_variants_and_reads_the_paper_runs_results(study_
     assert meta["params"]["setup"]["bsb"]["actuator"]["model"] == "none"
 
 
+@STUDY
 def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
     """Twice the stall torque and no actuator limits start from (and keep) the tighter variant's
     certified optima, so their boundaries are nowhere below it; likewise friction 1.2 over 0.8."""
@@ -706,6 +742,7 @@ def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
                           >= d * tight.loc[balanced, "v_extreme_mps"] - 1e-9)
 
 
+@IN_PLACE
 @pytest.mark.parametrize("study_text, message", [
     ("studies:\n  friction:\n    variants:\n      mu_1.2: {tighter: mu_9}\n",
      "studies.friction.variants.mu_1.2.tighter: 'mu_9' is not another variant of the study"),
@@ -718,23 +755,25 @@ def test_a_looser_variant_is_nowhere_below_its_tighter_one(study_run):
      "studies.friction.variants.mu_0.5.config: es_actuator_generations: generation 2 (powered knee exoskeleton) "
      "gives no motor_peak_torque_Nm"),
 ])
-def test_a_bad_study_stops_before_any_job(smoke_run, tmp_path, study_text, message):
+def test_a_bad_study_stops_before_any_job(smoke_workdir, tmp_path, study_text, message):
     override = config_file(tmp_path, study_text)
-    done = snakemake(smoke_run, "--dry-run", "results/studies/friction/MANIFEST.study.sha256",
+    done = snakemake(smoke_workdir, "--dry-run", "results/studies/friction/MANIFEST.study.sha256",
                      configs=["config/studies/friction.yaml", override], check=False)
     assert done.returncode != 0
     assert message in done.stdout + done.stderr
     assert "localrule" not in done.stdout + done.stderr
 
 
-def test_an_actuator_model_without_its_table_values_stops_before_any_job(smoke_run, tmp_path):
+@IN_PLACE
+def test_an_actuator_model_without_its_table_values_stops_before_any_job(smoke_workdir, tmp_path):
     override = config_file(tmp_path, "bsb:\n  actuator: {model: fixed_ratio, generation: 0}\n")
-    done = snakemake(smoke_run, "--dry-run", configs=[override], check=False)
+    done = snakemake(smoke_workdir, "--dry-run", configs=[override], check=False)
     assert done.returncode != 0
     assert ("config bsb.actuator: es_actuator_generations: generation 0 (powered ankle exoskeleton) gives no "
             "peak_torque_limit_Nm, peak_output_speed_rpm") in done.stdout + done.stderr
 
 
+@STUDY
 def test_the_height_study_solves_its_rows_and_tests_the_gait_at_its_own_height(study_run):
     env = _study_table(study_run, "heights", "envelopes")
     assert sorted(set(env["com_y_m"])) == [0.95, 1.0] and set(env["variant"]) == {"rows"}
