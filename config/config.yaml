@@ -65,6 +65,7 @@ gait:
   toe_off_plantarflexion_deg: 20
   trunk_lean_deg: 10
   samples_per_second: 100
+  rest_at_phase_boundaries: false
 bsb:
   friction_coefficient: 0.8
   actuator: {model: lla, stall_torque_scale: 1.0, generation: 1}

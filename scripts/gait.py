@@ -16,7 +16,7 @@ def main(smk):
         trajectories = gait.from_measured(tables["measured_gait"], joints)
     else:
         spec = gait.GaitSpec.from_tables(foot, tables["gait_waypoints"], p.toe_off_plantarflexion_deg,
-                                         p.trunk_lean_deg, p.samples_per_second)
+                                         p.trunk_lean_deg, p.samples_per_second, p.rest_at_phase_boundaries)
         trajectories = gait.generate(planar, joints, spec, geometry)
     com = gait.com_trajectory(planar, trajectories, geometry)
     contacts = {mode: workspace.ContactKinematics(planar, geometry, mode) for mode in workspace.MODES}

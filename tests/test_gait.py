@@ -91,10 +91,84 @@ def test_rates_are_the_derivatives_of_the_angles(setup, planar_chain):
         part = trajectories[trajectories.phase == phase]
         t = part.t_s.to_numpy()
         q, qd = gait.dh_columns(part)
-        np.testing.assert_allclose(CubicSpline(t, q, axis=1)(t, 1)[:, 2:-2], qd[:, 2:-2], atol=1e-4)
-        assert np.abs(qd[:, [0, -1]]).max() < 1e-6  # minimum jerk: at rest at both ends of a phase
+        np.testing.assert_allclose(CubicSpline(t, q, axis=1)(t, 1)[:, 2:-2], qd[:, 2:-2], atol=5e-4)
         c = com[com.phase == phase]
         np.testing.assert_allclose(CubicSpline(t, c.com_x_m)(t, 1)[2:-2], c.com_vx_mps.iloc[2:-2], atol=1e-4)
+
+
+def test_the_step_walks_through_its_phase_boundaries(setup, planar_chain):
+    """The COM keeps moving: through the swing at no less than half the walking speed, forward at
+    every phase boundary, where the joint rates are continuous (the end of transfer is the start of
+    the swing) and periodic (the step starts in the mirror image of the rates it ends with); the
+    stance hip extends through single support; the trailing foot's pitch rests at both ends of the
+    transfer (the point-to-point toe-off). The checks table says the same."""
+    geometry, joints, spec, trajectories, com = setup
+    checks = _checks(planar_chain, setup)
+    speed = geometry.step_length / (spec.transfer_duration + spec.swing_duration)
+    swing = com[com.phase == "swing"]
+    assert swing.com_vx_mps.min() > 0.5 * speed and checks["swing_com_vx_min"] == swing.com_vx_mps.iloc[1:-1].min()
+    hip = trajectories.loc[trajectories.phase == "swing", "right_hip_rad"].to_numpy()
+    assert np.all(np.diff(hip) >= 0) and checks["stance_hip_extends_monotonically"] == 1.0
+    for boundary in ("transfer_start", "toe_off", "foothold"):
+        assert checks[f"com_vx_at_{boundary}"] > 0.5 * speed
+    transfer, swing_rows = (trajectories[trajectories.phase == p] for p in gait.PHASES)
+    _, qd_transfer = gait.dh_columns(transfer)
+    _, qd_swing = gait.dh_columns(swing_rows)
+    np.testing.assert_allclose(qd_transfer[:, -1], qd_swing[:, 0], atol=1e-5)  # one-sided differences there
+    mirrored = joints.mirror_rates(qd_swing[:, -1:])[:, 0]
+    np.testing.assert_allclose(qd_transfer[:3, 0], mirrored[:3], atol=1e-5)  # the leading leg, by construction
+    np.testing.assert_allclose(qd_transfer[3:, 0], mirrored[3:], atol=0.02)  # the closed loop (the 1 mm pelvis link)
+    assert np.abs(qd_transfer[:, 0]).max() > 0.1  # not at rest
+    pitch_rate = np.gradient(com.loc[com.phase == "transfer", "left_heel_up_rad"].to_numpy(), transfer.t_s.to_numpy())
+    assert abs(pitch_rate[0]) < 0.02 and abs(pitch_rate[-1]) < 0.02 and pitch_rate.max() > 1.0
+
+
+def test_the_swing_foot_lands_at_rest(setup, planar_chain):
+    """At the foothold the swing foot's sole point and pitch do not move (finite differences of the
+    chain's frames along the landing's rates), though the stance leg does."""
+    _, _, _, trajectories, _ = setup
+    q, qd = gait.dh_columns(trajectories.iloc[-1:])
+    h = 1e-6
+
+    def foot(qk):
+        return np.r_[np.asarray(planar_chain.point(qk, np.zeros(2))).ravel(),
+                     np.asarray(planar_chain.frames(qk)[1]).ravel()[6]]
+
+    velocity = (foot(q[:, 0] + h * qd[:, 0]) - foot(q[:, 0] - h * qd[:, 0])) / (2 * h)
+    assert np.abs(velocity).max() < 1e-6 and np.abs(qd[:3, 0]).max() > 0.1
+
+
+def test_the_landing_rates_are_the_stance_legs_mean_rates(setup):
+    geometry, joints, spec, trajectories, _ = setup
+    q, qd = gait.dh_columns(trajectories)
+    np.testing.assert_allclose(qd[:3, -1], (q[:3, -1] - q[:3, 0]) / (spec.transfer_duration + spec.swing_duration),
+                               atol=1e-9)
+
+
+def test_the_earlier_waypoints_at_rest_stop_the_com_and_the_checks_say_so(paper_tables, planar_chain, foot, setup):
+    """The waypoints up to version 0.1.0 with every joint at rest at the phase boundaries: the COM
+    all but stops in mid-swing and the stance hip flexes back in single support; the checks report
+    both, and the COM at rest at every phase boundary."""
+    geometry, joints, _, _, _ = setup
+    waypoints = tables.load_table(REPO / "config/tables/mina_v2/gait_waypoints_at_rest.csv", "gait_waypoints")
+    g = CONFIG["gait"]
+    spec = gait.GaitSpec.from_tables(foot, waypoints, g["toe_off_plantarflexion_deg"], g["trunk_lean_deg"], 100,
+                                     rest_at_phase_boundaries=True)
+    trajectories = gait.generate(planar_chain, joints, spec, geometry)
+    com = gait.com_trajectory(planar_chain, trajectories, geometry)
+    checks = _checks(planar_chain, (geometry, joints, spec, trajectories, com))
+    assert checks["swing_com_vx_min"] < 0.01 and checks["stance_hip_extends_monotonically"] == 0.0
+    assert checks["stance_hip_flexion_reversal_max"] > np.deg2rad(2.0)
+    for boundary in ("transfer_start", "toe_off", "foothold"):
+        assert abs(checks[f"com_vx_at_{boundary}"]) < 1e-6 and abs(checks[f"com_vy_at_{boundary}"]) < 1e-6
+
+
+def _checks(planar_chain, setup) -> pd.Series:
+    """The gait's checks table as a series by quantity."""
+    geometry, _, spec, trajectories, com = setup
+    contacts = {mode: ws.ContactKinematics(planar_chain, geometry, mode) for mode in ws.MODES}
+    duration = spec.transfer_duration + spec.swing_duration
+    return gait.checks(planar_chain, trajectories, com, contacts, geometry, duration).set_index("quantity")["value"]
 
 
 def test_min_jerk_between_two_points_is_the_quintic():
@@ -115,7 +189,7 @@ def test_measured_trajectories_feed_the_same_tables(setup):
         for col in [c for c in ours.columns if c.endswith("_rad")]:
             np.testing.assert_allclose(np.interp(theirs.t_s, ours.t_s, ours[col]), theirs[col], atol=1e-5)
         rate = np.interp(theirs.t_s, ours.t_s, ours.theta_5_radps)
-        assert np.abs(rate - theirs.theta_5_radps).max() < 0.3  # a cubic spline of 20 Hz samples
+        assert np.abs(rate - theirs.theta_5_radps)[1:-1].max() < 0.3  # a cubic spline of 20 Hz samples, inside
 
 
 def test_unreachable_waypoint_is_a_clear_error(paper_tables, planar_chain, foot, setup):

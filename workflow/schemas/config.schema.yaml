@@ -333,6 +333,14 @@ properties:
         description: Time samples per second of the generated trajectories.
         unit: 1/s
         default: 100
+      rest_at_phase_boundaries:
+        type: boolean
+        description: 'true: every joint of the generated gait at rest at both ends of each phase (the gait up to version
+          0.1.0, with config/tables/mina_v2/gait_waypoints_at_rest.csv); false: the body keeps moving across the phase boundaries,
+          only the trailing foot''s pitch resting at the ends of the transfer (the point-to-point toe-off) and the swing
+          foot landing at rest.'
+        unit: '-'
+        default: false
   bsb:
     type: object
     description: Balance stability boundaries (stages bsb, bsb_refine, bsb_table, bsb_summary, bsb_convergence).

@@ -8,15 +8,21 @@ One step, with the leading (right) foot flat at the origin throughout:
 - swing (single contact): the swing foot passes through four waypoints (its start, back and
   front midpoints at height h_s, the foothold at stride 2 l_s); the joint angles at the
   waypoints come from inverse kinematics, the joint trajectories are minimum-jerk splines through
-  them (quintic, C4 at the waypoints, at rest at both ends).
+  them (quintic, C4 at the waypoints).
 The step is periodic: the transfer starts in the mirror image (legs swapped, shifted by l_s) of the
-pose in which the swing ends. The stance leg's posture at the swing waypoints and the trunk lean
-are not in the paper: they come from config (gait_waypoints.csv, gait.trunk_lean_deg).
+state, pose and rates, in which the swing ends. The leading (stance) leg follows one spline through
+the whole step, so the body keeps moving across the phase boundaries; only the trailing foot's
+pitch rests at the ends of the transfer (the paper's point-to-point toe-off), and the swing foot
+lands at rest. The boundary rates are those of least jerk (`boundary_rates`). With
+gait.rest_at_phase_boundaries every joint rests at both ends of each phase instead. The stance
+leg's posture at the swing waypoints, their timing and the trunk lean are not in the paper: they
+come from config (gait_waypoints.csv, gait.trunk_lean_deg).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 from scipy.interpolate import BSpline, make_interp_spline
@@ -40,14 +46,16 @@ class GaitSpec:
     trunk_lean: float  # rad, forward lean of the upper body from vertical (0: upright)
     samples_per_second: float
     waypoints: pd.DataFrame  # swing waypoints: time fraction, stance ankle/knee, swing foot pitch
+    rest_at_phase_boundaries: bool = False  # every joint at rest at both ends of each phase
 
     @classmethod
     def from_tables(cls, foot: pd.Series, waypoints: pd.DataFrame, toe_off_deg: float, trunk_lean_deg: float,
-                    samples_per_second: float) -> "GaitSpec":
+                    samples_per_second: float, rest_at_phase_boundaries: bool = False) -> "GaitSpec":
         return cls(float(foot["swing_height_m"]), float(foot["swing_back_fraction"]),
                    float(foot["swing_front_fraction"]), float(foot["swing_duration_s"]),
                    float(foot["transfer_duration_s"]), np.deg2rad(toe_off_deg), np.deg2rad(trunk_lean_deg),
-                   float(samples_per_second), waypoints.sort_values("time_fraction").reset_index(drop=True))
+                   float(samples_per_second), waypoints.sort_values("time_fraction").reset_index(drop=True),
+                   bool(rest_at_phase_boundaries))
 
 
 class JointMap:
@@ -75,13 +83,25 @@ class JointMap:
         """The same posture with the legs swapped (columns of DH configurations)."""
         return self.to_dh(self.to_anatomical(Q)[self.mirror_index])
 
+    def mirror_rates(self, Qd):
+        """The same joint rates with the legs swapped (columns of DH rates)."""
+        return (self.sign * Qd)[self.mirror_index] / self.sign
 
-def min_jerk(times, values) -> BSpline:
-    """Minimum-jerk trajectory through the waypoints (rows of `values` at `times`), at rest at both
-    ends: the quintic interpolating spline with zero end velocity and acceleration."""
+
+FREE = "free"  # min_jerk: an end acceleration left free (its natural condition for least jerk: zero jerk there)
+
+
+def min_jerk(times, values, start=(None, None), end=(None, None)) -> BSpline:
+    """Minimum-jerk trajectory through the waypoints (rows of `values` at `times`): the quintic
+    interpolating spline with the given (velocity, acceleration) at each end, `start` and `end`
+    (None: zero, so by default at rest at both ends; an acceleration FREE: left free)."""
     zero = np.zeros(np.asarray(values).shape[1:])
-    ends = [(1, zero), (2, zero)]
-    return make_interp_spline(times, values, k=5, bc_type=(ends, ends))
+
+    def conditions(rate, acceleration):
+        second = (3, zero) if isinstance(acceleration, str) else (2, zero if acceleration is None else acceleration)
+        return [(1, zero if rate is None else np.asarray(rate, float)), second]
+
+    return make_interp_spline(times, values, k=5, bc_type=(conditions(*start), conditions(*end)))
 
 
 def _stance_leg(chain: PlanarChain, joints: JointMap, ankle: float, knee: float, trunk_lean: float) -> np.ndarray:
@@ -175,40 +195,75 @@ def _sample_times(duration: float, samples_per_second: float) -> np.ndarray:
 
 def generate(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geometry: ContactGeometry) -> pd.DataFrame:
     """Joint trajectories of one step: t_s, phase, DH angles theta_k_rad and rates theta_k_radps."""
-    swing_start_right = _stance_at(chain, joints, spec, "swing_start")
-    # the start of transfer is the mirror image of the foothold pose (the end of swing)
     foothold_pitch = spec.waypoints.set_index("waypoint").loc["foothold", "swing_foot_pitch_deg"]
     end_pose = _swing_leg(chain, _stance_at(chain, joints, spec, "foothold"), np.array([geometry.step_length, 0.0]),
                           np.deg2rad(foothold_pitch))
-    transfer_start = joints.mirror(end_pose[:, None])[:, 0]
+    pitch_end = toe_off_pitch(chain, joints, geometry, _stance_at(chain, joints, spec, "swing_start"),
+                              spec.toe_off_plantarflexion)
+    rates = np.zeros(3) if spec.rest_at_phase_boundaries else landing_rates(joints, end_pose, spec)
+    return _step(chain, joints, spec, geometry, end_pose, pitch_end, rates)
 
-    # transfer: the leading leg by minimum jerk from the mirrored foothold pose to the swing start,
-    # the trailing foot's pitch by minimum jerk from flat to where the trailing ankle reaches the
-    # toe-off plantar flexion; the trailing leg closes the loop (two-link IK)
-    leading = min_jerk([0.0, spec.transfer_duration], np.vstack([transfer_start[:3], swing_start_right]))
-    pitch_end = toe_off_pitch(chain, joints, geometry, swing_start_right, spec.toe_off_plantarflexion)
-    pitch = min_jerk([0.0, spec.transfer_duration], np.array([[0.0], [pitch_end]]))
-    t_transfer = _sample_times(spec.transfer_duration, spec.samples_per_second)
+
+def _step(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geometry: ContactGeometry, end_pose: np.ndarray,
+          pitch_end: float, stance_end_rates: np.ndarray) -> pd.DataFrame:
+    """The step whose stance leg lands with the rates `stance_end_rates` (theta_2..4 at the end of
+    the swing). The transfer starts in the mirror image
+    of the end state: pose and rates, the swing foot at rest at landing. rest_at_phase_boundaries:
+    every joint at rest at both ends of each phase (a spline per phase)."""
+    Tt, Ts = spec.transfer_duration, spec.swing_duration
+    transfer_start = joints.mirror(end_pose[:, None])[:, 0]
+    swing_rates = resting_foot_rates(chain, end_pose, stance_end_rates)
+    start_rates = joints.mirror_rates(np.r_[stance_end_rates, swing_rates][:, None])[:3, 0]
+    wp = spec.waypoints
+    stance = np.array([_stance_at(chain, joints, spec, w) for w in wp["waypoint"]])
+    if spec.rest_at_phase_boundaries:  # the transfer's own spline; the swing has one of all joints
+        leading = min_jerk([0.0, Tt], np.vstack([transfer_start[:3], stance[0]]))
+    else:  # one spline through the whole step: the stance leg keeps moving at the phase boundaries
+        leading = min_jerk(np.r_[0.0, Tt + wp["time_fraction"].to_numpy() * Ts], np.vstack([transfer_start[:3], stance]),
+                           (start_rates, None), (stance_end_rates, None))
+    pitch = min_jerk([0.0, Tt], np.array([[0.0], [pitch_end]]))  # the point-to-point toe-off, at rest at both ends
 
     def pose(t):
         return transfer_pose(chain, geometry, leading(t), float(pitch(t)[0]))
 
     h = 1e-6  # rates by central differences of the closed-form pose (accurate to ~1e-9 rad/s)
+    t_transfer = _sample_times(Tt, spec.samples_per_second)
     transfer_q = np.array([pose(t) for t in t_transfer])
-    transfer_qd = np.array([(pose(min(t + h, spec.transfer_duration)) - pose(max(t - h, 0.0)))
-                            / (min(t + h, spec.transfer_duration) - max(t - h, 0.0)) for t in t_transfer])
+    transfer_qd = np.array([(pose(min(t + h, Tt)) - pose(max(t - h, 0.0))) / (min(t + h, Tt) - max(t - h, 0.0))
+                            for t in t_transfer])
 
-    # swing: minimum-jerk spline through the waypoints, from the end of transfer
+    # swing: the swing leg by minimum jerk through its waypoints from the end of transfer, landing at rest
     times, poses = swing_waypoints(chain, joints, spec, geometry, transfer_q[-1])
-    spline = min_jerk(times, poses)
-    t_swing = _sample_times(spec.swing_duration, spec.samples_per_second)
-    swing_q, swing_qd = spline(t_swing), spline(t_swing, 1)
-
-    frames = []
-    for phase, t, q, qd in (("transfer", t_transfer, transfer_q, transfer_qd),
-                            ("swing", spec.transfer_duration + t_swing, swing_q, swing_qd)):
-        frames.append(joint_table(t, phase, q.T, qd.T, joints))
+    t_swing = _sample_times(Ts, spec.samples_per_second)
+    if spec.rest_at_phase_boundaries:
+        swing = min_jerk(times, poses)
+        swing_q, swing_qd = swing(t_swing), swing(t_swing, 1)
+    else:
+        swing = min_jerk(times, poses[:, 3:], (transfer_qd[-1, 3:], FREE), (swing_rates, FREE))
+        swing_q = np.c_[leading(Tt + t_swing), swing(t_swing)]
+        swing_qd = np.c_[leading(Tt + t_swing, 1), swing(t_swing, 1)]
+    frames = [joint_table(t, phase, q.T, qd.T, joints)
+              for phase, t, q, qd in (("transfer", t_transfer, transfer_q, transfer_qd),
+                                      ("swing", Tt + t_swing, swing_q, swing_qd))]
     return pd.concat(frames, ignore_index=True)
+
+
+def resting_foot_rates(chain: PlanarChain, q: np.ndarray, stance_rates: np.ndarray) -> np.ndarray:
+    """The swing leg's rates (theta_5..7) that keep the swing foot at rest (its sole point and its
+    pitch) at configuration q while the stance leg moves with `stance_rates` (theta_2..4)."""
+    qs = ca.SX.sym("q", 6)
+    angles = chain.frames(qs)[1]
+    foot = ca.vertcat(chain.point(qs, ca.DM.zeros(2)), angles[angles.numel() - 1])
+    jacobian = np.asarray(ca.Function("foot_jacobian", [qs], [ca.jacobian(foot, qs)])(q))
+    return -np.linalg.solve(jacobian[:, 3:], jacobian[:, :3] @ np.asarray(stance_rates, float))
+
+
+def landing_rates(joints: JointMap, end_pose: np.ndarray, spec: GaitSpec) -> np.ndarray:
+    """The stance leg's rates (theta_2..4) at landing: its mean rates through the stance, from the
+    transfer's start (the mirror image of the landing pose) to the landing, so that the leading
+    leg's one spline through the step moves at its average pace at both ends."""
+    start = joints.mirror(end_pose[:, None])[:3, 0]
+    return (end_pose[:3] - start) / (spec.transfer_duration + spec.swing_duration)
 
 
 def joint_table(t, phase, Q: np.ndarray, Qd: np.ndarray, joints: JointMap) -> pd.DataFrame:
@@ -278,6 +333,26 @@ def com_trajectory(chain: PlanarChain, trajectories: pd.DataFrame, geometry: Con
                          "left_toe_bend_rad": toe_patch_bend(chain, geometry, trajectories["phase"].to_numpy(), q)})
 
 
+def walking_checks(trajectories: pd.DataFrame, com: pd.DataFrame) -> list[tuple]:
+    """Whether the step walks: the smallest COM X velocity inside the swing (its end samples left
+    out), the stance (right) hip's largest flexion back during single support (0: it extends
+    monotonically, to INSIDE_TOL), and the COM velocity at each phase boundary."""
+    swing = (com["phase"] == "swing").to_numpy()
+    hip = trajectories.loc[swing, "right_hip_rad"].to_numpy()  # anatomical: extension increases it
+    reversal = float(np.max(np.maximum.accumulate(hip) - hip))
+    rows = [("swing_com_vx_min", com.loc[swing, "com_vx_mps"].iloc[1:-1].min(), "m/s",
+             "smallest COM X velocity inside the swing (its first and last samples left out)"),
+            ("stance_hip_flexion_reversal_max", reversal, "rad",
+             "largest flexion of the stance hip back from its most extended angle so far in single support"),
+            ("stance_hip_extends_monotonically", float(reversal <= INSIDE_TOL), "1",
+             f"1 when the stance hip extends through single support (reversal at most {INSIDE_TOL:g} rad)")]
+    transfer = com[com["phase"] == "transfer"]
+    for name, sample in (("transfer_start", com.iloc[0]), ("toe_off", transfer.iloc[-1]), ("foothold", com.iloc[-1])):
+        rows += [(f"com_vx_at_{name}", sample["com_vx_mps"], "m/s", f"COM X velocity at the {name.replace('_', ' ')}"),
+                 (f"com_vy_at_{name}", sample["com_vy_mps"], "m/s", f"COM Y velocity at the {name.replace('_', ' ')}")]
+    return rows
+
+
 def checks(chain: PlanarChain, trajectories: pd.DataFrame, com: pd.DataFrame, contacts: dict,
            geometry: ContactGeometry, duration: float) -> pd.DataFrame:
     """The gait's figures and checks: speed, mean COM height, joint limits and contact kinematics
@@ -303,6 +378,7 @@ def checks(chain: PlanarChain, trajectories: pd.DataFrame, com: pd.DataFrame, co
     rows.append(("swing_toe_release_time", swing.loc[swing["left_toe_bend_rad"] <= 0.0, "t_s"].min()
                  - swing["t_s"].iloc[0], "s", "from toe-off until the swing foot's plate is straight and its toe "
                  "leaves the ground"))
+    rows += walking_checks(trajectories, com)
     end = swing.iloc[-1]
     rows += [("swing_end_foothold_error", float(np.hypot(end.left_sole_x_m - geometry.step_length, end.left_sole_y_m)),
               "m", "distance of the swing sole point from the foothold (l_s, 0)"),
