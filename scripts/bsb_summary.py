@@ -23,7 +23,8 @@ def main(smk):
     binding = pd.concat([bsb_summary.binding_limits(results[mode]) for mode in results], ignore_index=True)
     stage.write_outputs(
         smk, tables={"summary": summary, "gait": bsb_summary.gait_against_bsb(com, envs), "paper": paper,
-                     "starts": starts, "start_summary": bsb_summary.start_summary(starts), "binding": binding},
+                     "starts": starts, "start_summary": bsb_summary.start_summary(starts), "binding": binding,
+                     "enclosure": bsb_summary.enclosure(envs, binding)},
         texts={"paper_markdown": compare.to_markdown(paper)},
         figures={"fig11": figures.bsb_state_space(envs, limits, geometry, sweep_envs),
                  "fig12": figures.gait_against_bsb(envs, com), "binding": figures.binding_limits(binding)})

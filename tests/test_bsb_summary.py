@@ -77,6 +77,43 @@ def test_summary_and_paper_rows():
     assert paper.loc["single contact balanced X min", "agrees"]
     assert not paper.loc["single contact balanced X max", "agrees"]
     assert paper.loc["single contact balanced X max", "difference"] == pytest.approx(-0.26)
+    # the sign reading: at X = -0.1 the interval [0.2, 1.0] holds no zero, at X = 0 [-0.6, 0.6] does; the
+    # backward extremum crosses zero at -0.1 + 0.1 * 0.2 / 0.8; X = 0.1 is not balanced, so the range ends at 0
+    at_rest = "single contact X {} where the velocity interval contains zero"
+    assert paper.loc[at_rest.format("min"), "ours"] == pytest.approx(-0.075)
+    assert paper.loc[at_rest.format("max"), "ours"] == pytest.approx(0.0)
+
+
+def test_the_at_rest_range_ends_where_the_extrema_cross_zero():
+    """Forward extrema 1.0, 0.6, 0.2, -0.2 and backward 0.2, -0.6, -0.8, -0.9 at X = -0.1..0.2: the
+    velocity interval contains zero at X = 0 and 0.1; the backward extremum crosses zero at
+    -0.1 + 0.1 * 0.2 / 0.8 = -0.075 and the forward one at 0.1 + 0.1 * 0.2 / 0.4 = 0.15 (by hand)."""
+    rows = [(x, d, "balanced", v) for x, fwd, bwd in ((-0.1, 1.0, 0.2), (0.0, 0.6, -0.6), (0.1, 0.2, -0.8),
+                                                     (0.2, -0.2, -0.9)) for d, v in (("forward", fwd), ("backward", bwd))]
+    env = bsb_summary.envelope(results("single", rows), 1.0)
+    assert bsb_summary.at_rest_range(env) == pytest.approx((-0.075, 0.15))
+    inside_only = env[env["com_x_m"].between(-0.01, 0.11)]  # no crossing: the end points themselves
+    assert bsb_summary.at_rest_range(inside_only) == pytest.approx((0.0, 0.1))
+    never = env.assign(v_forward_mps=-1.0)
+    assert np.isnan(bsb_summary.at_rest_range(never)).all()
+
+
+def test_the_enclosure_table_says_where_and_by_how_much_the_double_bsb_leaves_the_single_one():
+    """At X = 0 (the only point balanced in both modes): forward 0.5 inside 0.6 (-0.1), backward
+    -0.4 inside -0.6 (-0.2); with the double contact backward at -0.7 it is 0.1 beyond, and the
+    binding limits of each mode are named."""
+    envs = {"single": bsb_summary.envelope(SINGLE, 1.0), "double": bsb_summary.envelope(DOUBLE, 1.0)}
+    binding = pd.DataFrame({"mode": ["single", "double"], "direction": ["backward", "backward"], "com_x_m": [0.0, 0.0],
+                            "limit": ["heel_cop", "torque_left_ankle"], "rank": [1, 1]})
+    table = bsb_summary.enclosure(envs, binding).set_index("direction")
+    assert table.loc["forward", "double_beyond_single_mps"] == pytest.approx(-0.1)
+    assert table.loc["backward", "double_beyond_single_mps"] == pytest.approx(-0.2)
+    envs["double"].loc[envs["double"]["com_x_m"] == 0.0, "v_backward_mps"] = -0.7
+    table = bsb_summary.enclosure(envs, binding).set_index("direction")
+    assert table.loc["backward", "double_beyond_single_mps"] == pytest.approx(0.1)
+    assert (table.loc["backward", "binds_single"], table.loc["backward", "binds_double"]) == ("heel_cop",
+                                                                                            "torque_left_ankle")
+    assert table.loc["forward", "binds_single"] == ""
 
 
 def _point(x, best_start, attempts, direction="forward", status="balanced"):

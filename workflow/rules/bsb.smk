@@ -184,6 +184,7 @@ rule bsb_summary:
         starts=report("results/bsb/starts.parquet", caption="../report/bsb.rst", category="BSB"),
         start_summary=report("results/bsb/start_summary.parquet", caption="../report/bsb.rst", category="BSB"),
         binding=report("results/bsb/binding_limits.parquet", caption="../report/binding_limits.rst", category="BSB"),
+        enclosure=report("results/bsb/enclosure.parquet", caption="../report/bsb.rst", category="BSB"),
         binding_pdf=report("results/figures/bsb_binding_limits.pdf", caption="../report/binding_limits.rst",
                            category="Figures"),
         binding_png=report("results/figures/bsb_binding_limits.png", caption="../report/binding_limits.rst",

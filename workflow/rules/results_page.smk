@@ -9,6 +9,7 @@ rule results_page:
         summary=rules.bsb_summary.output.summary,
         gait_inside=rules.bsb_summary.output.gait,
         binding=rules.bsb_summary.output.binding,
+        enclosure=rules.bsb_summary.output.enclosure,
         convergence=rules.bsb_convergence.output.table,
         gait_checks=rules.gait.output.checks,
     output:

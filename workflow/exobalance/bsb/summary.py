@@ -42,8 +42,30 @@ def inside(env: pd.DataFrame, x, v) -> np.ndarray:
     return within_x & (v >= lo) & (v <= hi)
 
 
+def at_rest_range(env: pd.DataFrame) -> tuple[float, float]:
+    """The X range where the BSB's velocity interval contains zero (forward extremum >= 0 and
+    backward extremum <= 0: the COM can be at rest there), its ends where the forward and the
+    backward extremum cross zero, linearly interpolated between the balanced grid points around
+    each crossing (a balanced end point itself where it does not cross): the paper's range read
+    as the sign of the extrema sought along +X and -X."""
+    env = env[env["balanced"]].sort_values("com_x_m")
+    x, forward, backward = (env[c].to_numpy(float) for c in ("com_x_m", "v_forward_mps", "v_backward_mps"))
+    at_rest = np.flatnonzero((forward >= 0) & (backward <= 0))
+    if not len(at_rest):
+        return np.nan, np.nan
+    first, last = at_rest[0], at_rest[-1]
+
+    def crossing(k, j, v):  # where v crosses zero between points k and j (j outside the range)
+        return x[k] + (x[j] - x[k]) * v[k] / (v[k] - v[j])
+
+    low = crossing(first, first - 1, backward) if first > 0 and backward[first - 1] > 0 else x[first]
+    high = crossing(last, last + 1, forward) if last + 1 < len(x) and forward[last + 1] < 0 else x[last]
+    return float(low), float(high)
+
+
 def _rows_of_mode(mode: str, results: pd.DataFrame, env: pd.DataFrame, xrange: pd.DataFrame, y: float) -> list:
     x_min, x_max = balanced_range(env)
+    rest_min, rest_max = at_rest_range(env)
     optimized = xrange[np.isclose(xrange["y_m"], y) & (xrange["method"] == "optimized")]
     ws_min, ws_max = (float(optimized["x_min_m"].iloc[0]), float(optimized["x_max_m"].iloc[0])) if len(optimized) \
         else (np.nan, np.nan)
@@ -51,6 +73,8 @@ def _rows_of_mode(mode: str, results: pd.DataFrame, env: pd.DataFrame, xrange: p
     balanced = results[results["status"] == "balanced"]["final_vertical_reaction_N"]
     rows = [(mode, "balanced_x_min", x_min, "m", "smallest grid X with a balanced state in both directions"),
             (mode, "balanced_x_max", x_max, "m", "largest grid X with a balanced state in both directions"),
+            (mode, "at_rest_x_min", rest_min, "m", "smallest X where the velocity interval contains zero (at_rest_range)"),
+            (mode, "at_rest_x_max", rest_max, "m", "largest X where the velocity interval contains zero (at_rest_range)"),
             (mode, "workspace_x_min", ws_min, "m", "optimized workspace X range at this row"),
             (mode, "workspace_x_max", ws_max, "m", "optimized workspace X range at this row"),
             (mode, "grid_x_min", float(grid.min()) if len(grid) else np.nan, "m", "first solved grid point"),
@@ -85,6 +109,26 @@ def summary(results: dict, xranges: dict, y: float) -> pd.DataFrame:
              ("both", "double_inside_single_fraction", float(np.mean(excess <= 1e-6)) if len(both) else np.nan, "-",
               "share of common points where the double BSB lies inside the single BSB")]
     return pd.DataFrame(rows, columns=["mode", "quantity", "value", "unit", "meaning"])
+
+
+def enclosure(envs: dict, binding: pd.DataFrame) -> pd.DataFrame:
+    """Per grid X balanced in both modes and per direction: how far the double contact BSB's
+    extremum lies beyond the single contact one's (m/s; > 0: outside it, the paper says <= 0), and
+    the limit that binds most there in each mode (binding_limits' rank 1)."""
+    both = envs["double"][envs["double"]["balanced"]].merge(envs["single"][envs["single"]["balanced"]], on="com_x_m",
+                                                             suffixes=("_double", "_single"))
+    top = binding[binding["rank"] == 1]
+    top = top.set_index([top["mode"], top["direction"], top["com_x_m"].round(9)])["limit"]
+    rows = []
+    for r in both.itertuples():
+        for direction, sign in (("forward", 1.0), ("backward", -1.0)):
+            double, single = getattr(r, f"v_{direction}_mps_double"), getattr(r, f"v_{direction}_mps_single")
+            rows.append({"com_x_m": r.com_x_m, "direction": direction, "v_single_mps": single, "v_double_mps": double,
+                         "double_beyond_single_mps": sign * (double - single),
+                         "binds_single": top.get(("single", direction, round(r.com_x_m, 9)), ""),
+                         "binds_double": top.get(("double", direction, round(r.com_x_m, 9)), "")})
+    return pd.DataFrame(rows, columns=["com_x_m", "direction", "v_single_mps", "v_double_mps",
+                                       "double_beyond_single_mps", "binds_single", "binds_double"])
 
 
 def gait_against_bsb(com: pd.DataFrame, envs: dict) -> pd.DataFrame:
@@ -217,6 +261,11 @@ def paper_rows(summary: pd.DataFrame, numbers: pd.DataFrame, grid_spacing: float
     rows = [comparison_row("bsb", f"single contact balanced X {side}", "m", ref[f"single_bsb_x_{side}"],
                            ours[("single", f"balanced_x_{side}")], half, "grid points balanced in both directions")
             for side in ("min", "max")]
+    rows += [comparison_row("bsb", f"single contact X {side} where the velocity interval contains zero", "m",
+                            ref[f"single_bsb_x_{side}"], ours[("single", f"at_rest_x_{side}")], half,
+                            "the paper's range read as the sign of the extrema along +X and -X (at rest possible); "
+                            "zero crossings interpolated between grid points")
+             for side in ("min", "max")]
     for mode in ("single", "double"):
         for side in ("min", "max"):
             rows.append(comparison_row("bsb", f"{mode} contact final vertical ground reaction, {side} over solutions",

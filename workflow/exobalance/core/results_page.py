@@ -70,10 +70,21 @@ def gait_checks(table: pd.DataFrame) -> pd.DataFrame:
                          "unit": table["unit"], "meaning": table["meaning"]})
 
 
+def enclosure(table: pd.DataFrame) -> pd.DataFrame:
+    """The points where the double contact BSB lies beyond the single contact one, with the limit
+    that binds most there in each mode."""
+    beyond = table[table["double_beyond_single_mps"] > 1e-6]
+    return pd.DataFrame({"X (m)": beyond["com_x_m"].round(3), "direction": beyond["direction"],
+                         "single (m/s)": beyond["v_single_mps"].round(3), "double (m/s)": beyond["v_double_mps"].round(3),
+                         "double beyond (m/s)": beyond["double_beyond_single_mps"].round(3),
+                         "binds in single": beyond["binds_single"], "binds in double": beyond["binds_double"]})
+
+
 def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
     """texts: the stages' paper-versus-ours Markdown (compare, bsb, shaping); tables: the BSB summary,
     the gait against the BSBs, the limit that binds most per mode and direction (bsb.summary.most_binding),
-    the convergence study, the gait checks."""
+    the double contact BSB against the single contact one (bsb.summary.enclosure), the convergence
+    study, the gait checks."""
     sections = [
         "# Results\n\nWritten by the pipeline (stage `results_page`) from its own tables; every number here "
         "is in a Parquet file under `results/`. \"agrees\" means within the precision the paper prints the "
@@ -89,6 +100,9 @@ def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
         "`results/figures/bsb_binding_limits.png`): at each balanced point the limit with the largest "
         "|d v_extreme / d ln(limit)|; per mode and direction the one that is so at the most points, and its "
         "mean share of the point's total:\n\n" + markdown_table(tables["most_binding"]),
+        "Where the double contact BSB lies beyond the single contact one (the paper: inside it everywhere; "
+        "`results/bsb/enclosure.parquet`), with the limit that binds most there in each mode:\n\n"
+        + markdown_table(enclosure(tables["enclosure"])),
         "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and the "
         "change of d x v_extreme against the mode's reported mesh (d = +1 forward, -1 backward: negative where "
         "the boundary is smaller).\n\n" + markdown_table(convergence(tables["convergence"])),
