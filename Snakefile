@@ -20,6 +20,7 @@ include: "workflow/rules/actuator.smk"
 include: "workflow/rules/workspace.smk"
 include: "workflow/rules/gait.smk"
 include: "workflow/rules/bsb.smk"
+include: "workflow/rules/balance_measures.smk"
 include: "workflow/rules/studies.smk"
 include: "workflow/rules/actuator_designs.smk"
 include: "workflow/rules/shaping.smk"
@@ -37,6 +38,7 @@ rule all:
         expand(rules.bsb_table.output, mode=["single", "double"]),
         rules.bsb_summary.output,
         rules.bsb_convergence.output,
+        rules.balance_measures.output,
         rules.actuator_designs.output,
         rules.shaping_gaits.output,
         rules.shaping_tables.output,

@@ -51,6 +51,8 @@ STAGE_OUTPUTS = {
                     "results/bsb/paper_vs_ours.parquet", "results/bsb/starts.parquet",
                     "results/bsb/start_summary.parquet", "results/bsb/binding_limits.parquet",
                     "results/bsb/enclosure.parquet"],
+    "balance_measures": ["results/balance/lip_comparison.parquet", "results/balance/lip_agreement.parquet",
+                         "results/balance/gait_margins.parquet", "results/balance/area_sensitivities.parquet"],
     "bsb_convergence_point": ["results/bsb/convergence_0.parquet", "results/bsb/convergence_0_starts.parquet"],
     "bsb_convergence": ["results/bsb/convergence.parquet", "results/bsb/convergence_starts.parquet"],
     "actuator_designs": ["results/shaping/actuator_designs.parquet", "results/shaping/exoskeleton_mass.parquet"],
@@ -61,7 +63,8 @@ STAGE_OUTPUTS = {
     "compare": ["results/compare/paper_vs_ours.parquet"],
 }
 FIGURES = ["fig03_actuator_limits", "fig09_workspaces", "fig10_joint_trajectories", "fig11_bsb", "fig12_gait_bsb",
-           "bsb_convergence", "bsb_binding_limits", "fig13_nominal_gait", "fig14_phase_portraits", "fig15_metabolic_cost",
+           "bsb_convergence", "bsb_binding_limits", "balance_measures", "gait_margins", "bsb_area_sensitivity",
+           "fig13_nominal_gait", "fig14_phase_portraits", "fig15_metabolic_cost",
            "fig18_pe_shaping_torques"]
 
 
@@ -297,9 +300,10 @@ def _bump_first_number(column):
 
 MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS = "model", "actuator", "workspace", "gait", "actuator_designs"
 CONVERGENCE = {"bsb_convergence_point", "bsb_convergence"}
-BSB = {"bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_summary"} | CONVERGENCE  # every NLP and what follows
+BALANCE = "balance_measures"
+BSB = {"bsb", "bsb_refine_points", "bsb_refine", "bsb_table", "bsb_summary", BALANCE} | CONVERGENCE  # every NLP and what follows
 REFINED = BSB - {"bsb"}  # the refined NLPs and what follows from them
-SUMMARY = {"bsb_summary"}  # the gait against the BSBs
+SUMMARY = {"bsb_summary", BALANCE}  # the gait against the BSBs
 SHAPING = {"shaping_gaits", "shaping_tables", "pe_shaping"}
 
 
@@ -307,7 +311,7 @@ def compare_if_upstream(stages: set) -> set:
     """compare reads the model, actuator, workspace, gait and actuator_designs outputs (not the BSB
     ones); results_page the comparisons, the BSB summary and study, the gait checks, the shaping tables."""
     stages = stages | ({"compare"} if stages & {MODEL, ACTUATOR, WORKSPACE, GAIT, DESIGNS} else set())
-    page_inputs = {"compare", "bsb_summary", "bsb_convergence", "shaping_tables", GAIT}
+    page_inputs = {"compare", "bsb_summary", "bsb_convergence", "shaping_tables", GAIT, BALANCE}
     return stages | ({"results_page"} if stages & page_inputs else set())
 
 
@@ -319,7 +323,7 @@ def compare_if_upstream(stages: set) -> set:
     ("config/tables/mina_v2/table3_joint_ranges.csv", _bump_first_number("robot_max_deg"),
      {MODEL, ACTUATOR, WORKSPACE, GAIT} | BSB),
     ("config/tables/mina_v2/gait_waypoints.csv", _bump_first_number("stance_knee_deg"), {GAIT} | SUMMARY),
-    ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {ACTUATOR}),
+    ("config/smoke.yaml", lambda t: t.replace("limit_samples: 11", "limit_samples: 12"), {ACTUATOR, BALANCE}),
     ("config/smoke.yaml", lambda t: t.replace("samples_per_second: 50", "samples_per_second: 60"), {GAIT} | SUMMARY),
     ("config/smoke.yaml", lambda t: t.replace("grid_spacing_m: 0.05", "grid_spacing_m: 0.04"),
      {WORKSPACE, GAIT} | BSB),

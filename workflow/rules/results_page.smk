@@ -10,6 +10,7 @@ rule results_page:
         gait_inside=rules.bsb_summary.output.gait,
         binding=rules.bsb_summary.output.binding,
         enclosure=rules.bsb_summary.output.enclosure,
+        balance_agreement=rules.balance_measures.output.agreement,
         convergence=rules.bsb_convergence.output.table,
         gait_checks=rules.gait.output.checks,
     output:

@@ -14,6 +14,7 @@ Modules, in the order of the method:
   results        the stages' tables, and stored solutions read back as starts
   setup          what the NLPs of one run share, from the tables and the config
   summary, convergence, bench: the tables and figures, the discretization study, the benchmark
+  measures       the balance measures beside the BSB (XCoM / capture point, flywheel, margin of stability, area)
 
 The names the stage scripts use are importable from here.
 """

@@ -262,6 +262,62 @@ def gait_against_bsb(envs: dict, com) -> plt.Figure:
     return fig
 
 
+def balance_measures(envs: dict, comparison, supports: dict) -> plt.Figure:
+    """On Figure 11's axes, per contact mode: the BSB, the LIP's zero-step capture bounds (the
+    XCoM criterion) and those of the LIP with a flywheel (stage balance_measures); the base of
+    support (`supports`: mode -> (rear, front) X)."""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6.0), sharey=True)
+    for ax, mode in zip(axes, ("single", "double")):
+        color = BSB_STYLES[mode][0]
+        _bsb_band(ax, envs[mode], mode)
+        part = comparison[comparison["mode"] == mode].sort_values("com_x_m")
+        for measure, style, label in (("lip", "-", "LIP / XCoM bounds"), ("flywheel", "--", "LIP with flywheel")):
+            for side in ("forward", "backward"):
+                ax.plot(part["com_x_m"], part[f"{measure}_{side}_mps"], style, color="k", lw=1.2,
+                        label=label if side == "forward" else None)
+        ax.axvspan(*supports[mode], color="0.8", alpha=0.6, label="base of support")
+        ax.plot([], [], color=color)
+        _state_axes(ax, f"{BSB_STYLES[mode][1]}: BSB against the LIP measures")
+    axes[0].set_ylabel("COM X velocity (m/s)")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    _unbalanced_note(fig)
+    return fig
+
+
+def gait_margins(margins) -> plt.Figure:
+    """The gait's margins of stability (XCoM to the front and rear edges of each phase's base of
+    support) through the step, shaded where the XCoM criterion and the BSB test disagree."""
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for column, label, style in (("mos_forward_m", "MoS to the front edge", "-"),
+                                 ("mos_backward_m", "MoS to the rear edge", "--")):
+        ax.plot(margins["t_s"], margins[column], style, color="k", lw=1.5, label=label)
+    t = margins["t_s"].to_numpy()
+    ax.fill_between(t, 0, 1, where=margins["disagree"].to_numpy(), transform=ax.get_xaxis_transform(),
+                    color="tab:red", alpha=0.2, label="XCoM criterion and BSB disagree")
+    boundary = margins.loc[margins["phase"] == "swing", "t_s"].min()
+    ax.axvline(boundary, color="0.5", lw=0.8, ls=":")
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.set(xlabel="t (s)", ylabel="margin of stability (m)", title="the gait's margin of stability (transfer | swing)")
+    ax.legend(fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def area_sensitivity(table) -> plt.Figure:
+    """Per contact mode (first row): the BSB area's change for 1 % more of each limit, ranked."""
+    modes = [m for m in ("single", "double") if m in set(table["mode"])]
+    fig, axes = plt.subplots(1, max(len(modes), 1), figsize=(13, 4.8), squeeze=False)
+    for ax, mode in zip(axes[0], modes):
+        part = table[(table["mode"] == mode) & (table["com_y_m"] == table.loc[table["mode"] == mode, "com_y_m"].min())]
+        part = part.sort_values("area_change_per_percent_m2ps")
+        ax.barh(part["limit"].str.replace("_", " "), 1e3 * part["area_change_per_percent_m2ps"], color=BSB_STYLES[mode][0])
+        ax.set(xlabel="area change for 1 % more of the limit (1e-3 m^2/s)", title=f"{BSB_STYLES[mode][1]} BSB")
+        ax.tick_params(axis="y", labelsize=7)
+    fig.suptitle("which upgrade buys the most balance")
+    fig.tight_layout()
+    return fig
+
+
 def convergence(study) -> plt.Figure:
     """v_extreme per mesh at every study point, and the relative change to the previous mesh."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.6))

@@ -80,6 +80,16 @@ def enclosure(table: pd.DataFrame) -> pd.DataFrame:
                          "binds in single": beyond["binds_single"], "binds in double": beyond["binds_double"]})
 
 
+def balance_agreement(table: pd.DataFrame) -> pd.DataFrame:
+    """Per mode and measure: how much of the BSB the measure misses and how much it overstates."""
+    return pd.DataFrame({"contact": table["mode"], "Y (m)": table["com_y_m"], "measure": table["measure"],
+                         "BSB area (m^2/s)": table["bsb_area_m2ps"].round(3),
+                         "BSB it calls unbalanced": (100 * table["missed_share"]).round(0).map("{:.0f} %".format),
+                         "it calls balanced, the BSB not": (100 * table["overstated_share"]).round(0)
+                         .map("{:.0f} %".format),
+                         "largest overstatement (m/s)": table["largest_overstated_mps"].round(3)})
+
+
 def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
     """texts: the stages' paper-versus-ours Markdown (compare, bsb, shaping); tables: the BSB summary,
     the gait against the BSBs, the limit that binds most per mode and direction (bsb.summary.most_binding),
@@ -103,6 +113,11 @@ def page(texts: dict[str, str], tables: dict[str, pd.DataFrame]) -> str:
         "Where the double contact BSB lies beyond the single contact one (the paper: inside it everywhere; "
         "`results/bsb/enclosure.parquet`), with the limit that binds most there in each mode:\n\n"
         + markdown_table(enclosure(tables["enclosure"])),
+        "## The BSB beside the LIP measures\n\n`results/balance/lip_agreement.parquet` (stage balance_measures, "
+        "Figure `balance_measures.png`): of the BSB's area in the (X, v) plane, the share the linear inverted "
+        "pendulum's zero-step capture bounds (the XCoM criterion) and those of the LIP with a flywheel call "
+        "unbalanced (conservative there), and the states they call balanced that the BSB does not (optimistic "
+        "there), as a share of the BSB's area:\n\n" + markdown_table(balance_agreement(tables["balance_agreement"])),
         "## Discretization study\n\n`results/bsb/convergence.parquet`: v_extreme (m/s) on each mesh, and the "
         "change of d x v_extreme against the mode's reported mesh (d = +1 forward, -1 backward: negative where "
         "the boundary is smaller).\n\n" + markdown_table(convergence(tables["convergence"])),
