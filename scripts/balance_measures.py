@@ -4,15 +4,13 @@ import pandas as pd
 from exobalance.bsb import measures
 from exobalance.bsb import summary as bsb_summary
 from exobalance.core import figures, stage
-from exobalance.mina import chain, model, workspace
+from exobalance.mina import workspace
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
     p = smk.params
-    params, _, _ = model.build_parameters(tables, p.fixed_joint_1_deg, p.gravity_mps2)
-    planar = chain.PlanarChain(params)
-    geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], p.max_heel_up_deg)
+    planar, geometry = workspace.chain_and_geometry(tables, p.fixed_joint_1_deg, p.gravity_mps2, p.max_heel_up_deg)
     limits = pd.read_parquet(smk.input.joint_limits)
     hip = limits[limits["dh_joint"] == measures.HIP + 2]
     results = {mode: pd.read_parquet(smk.input[mode]) for mode in ("single", "double")}
@@ -21,7 +19,7 @@ def main(smk):
                             for mode in results], ignore_index=True)
     y = p.bsb_rows_m[0]
     envs = {mode: bsb_summary.envelope(results[mode], y) for mode in results}
-    margins = measures.gait_margins(pd.read_parquet(smk.input.com), geometry, params.gravity, envs)
+    margins = measures.gait_margins(pd.read_parquet(smk.input.com), geometry, planar.params.gravity, envs)
     areas = pd.concat([measures.area_sensitivities(results[mode], p.grid_spacing_m) for mode in results],
                       ignore_index=True)
     supports = {mode: measures.support_edges(geometry, mode) for mode in results}

@@ -1,16 +1,14 @@
 """Stage gait: one step's joint and COM trajectories (generated or measured), checks, Figures 9-10."""
 import pandas as pd
 from exobalance.core import figures, stage
-from exobalance.mina import chain, gait, model, workspace
+from exobalance.mina import gait, workspace
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
     p = smk.params
-    params, _, _ = model.build_parameters(tables, p.fixed_joint_1_deg, p.gravity_mps2)
-    planar = chain.PlanarChain(params)
+    planar, geometry = workspace.chain_and_geometry(tables, p.fixed_joint_1_deg, p.gravity_mps2, p.max_heel_up_deg)
     foot = tables["foot_and_gait"].iloc[0]
-    geometry = workspace.ContactGeometry.from_table(foot, p.max_heel_up_deg)
     joints = gait.JointMap(tables["dh_joint_map"])
     if p.source == "measured":
         trajectories = gait.from_measured(tables["measured_gait"], joints)

@@ -3,15 +3,13 @@ import logging
 
 import numpy as np
 from exobalance.core import stage
-from exobalance.mina import chain, model, workspace
+from exobalance.mina import workspace
 
 
 def main(smk):
     tables = stage.load_inputs(smk)
     p = smk.params
-    params, _, _ = model.build_parameters(tables, p.fixed_joint_1_deg, p.gravity_mps2)
-    planar = chain.PlanarChain(params)
-    geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], p.max_heel_up_deg)
+    planar, geometry = workspace.chain_and_geometry(tables, p.fixed_joint_1_deg, p.gravity_mps2, p.max_heel_up_deg)
     contact = workspace.ContactKinematics(planar, geometry, smk.wildcards.mode)
     rng = np.random.default_rng(p.seed)
     Q = workspace.sample_configurations(planar, contact, p.samples, rng, p.at_bound_probability)

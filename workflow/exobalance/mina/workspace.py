@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 import pandas as pd
 
+from exobalance.mina import model
 from exobalance.mina.chain import PlanarChain, left_leg_ik
 
 MODES = ("single", "double")
@@ -73,6 +74,14 @@ class ContactGeometry:
 # free; the plate bends there), and the heel-up bound (>= 0) keeps the rear of the plate above it.
 # Shared by the workspaces, the gait checks, the BSB NLP and the BSB's independent check.
 CLEARANCE_FOOT_POINTS = {"single": ("left_heel", "left_metatarsal", "left_toe"), "double": ()}
+
+
+def chain_and_geometry(tables: dict, fixed_joint_1_deg: float, gravity: float,
+                       max_heel_up_deg: float) -> tuple[PlanarChain, ContactGeometry]:
+    """The planar chain of the combined model and the feet's contact geometry, from the loaded
+    tables (links, joint ranges, DH map, foot_and_gait) and the config's values."""
+    params, _, _ = model.build_parameters(tables, fixed_joint_1_deg, gravity)
+    return PlanarChain(params), ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], max_heel_up_deg)
 
 
 def heel_up_angle(ang7):
