@@ -117,3 +117,12 @@ def test_the_flywheels_parameters_from_the_model(planar_chain):
     expected = [min(abs(-50 - 100 * (q + 3) / 3), 100.0) for q in reach[:, 2]]  # the lower bound interpolated
     np.testing.assert_allclose(table["hip_torque_Nm"], expected)
     np.testing.assert_allclose(table["hip_room_rad"], np.minimum(p.upper[2] - reach[:, 2], reach[:, 2] - p.lower[2]))
+
+
+def test_a_mode_without_points_gives_typed_empty_tables(planar_chain):
+    """A BSB window beside a mode's workspace leaves its tables empty; so are its measures."""
+    empty = pd.DataFrame(columns=["mode", "com_x_m", "com_y_m", "direction", "status", "v_extreme_mps"])
+    geometry = type("G", (), {"heel_a": 0.1, "toe_b": 0.2, "metatarsal_x": -0.3})()
+    table = measures.comparison(empty, pd.DataFrame(), planar_chain, geometry, pd.DataFrame(), "double")
+    assert len(table) == 0 and table["com_x_m"].dtype == float
+    assert len(measures.agreement(table, 0.02)) == 0 and len(measures.area_sensitivities(empty, 0.02)) == 0

@@ -73,13 +73,19 @@ def flywheel_parameters(chain: PlanarChain, reach: np.ndarray, hip_limits: pd.Da
     return pd.DataFrame({"upper_body_inertia_kgm2": inertia, "hip_torque_Nm": torque, "hip_room_rad": room})
 
 
+COMPARISON_COLUMNS = ["mode", "com_x_m", "com_y_m", "bsb_backward_mps", "bsb_forward_mps", "bsb_status_backward",
+                      "bsb_status_forward", "lip_backward_mps", "lip_forward_mps", "flywheel_backward_mps",
+                      "flywheel_forward_mps", "flywheel_margin_m", "upper_body_inertia_kgm2", "hip_torque_Nm",
+                      "hip_room_rad", "lip_minus_bsb_backward_mps", "lip_minus_bsb_forward_mps"]
+
+
 def comparison(results: pd.DataFrame, grid: pd.DataFrame, chain: PlanarChain, geometry: ContactGeometry,
                hip_limits: pd.DataFrame, mode: str) -> pd.DataFrame:
     """Per grid point of the mode's BSB table: the BSB's backward and forward extrema (NaN where the
     direction is not balanced), the LIP's (XCoM) and the flywheel LIP's bounds, and their
     differences to the BSB (lip_minus_bsb_*: > 0 where the LIP allows more)."""
     gravity, mass = chain.params.gravity, chain.params.total_mass
-    rows = []
+    rows = [pd.DataFrame(columns=COMPARISON_COLUMNS)]  # a mode without points: typed and empty
     for y in sorted(set(results["com_y_m"])):
         env = envelope(results, y)
         at = grid[np.isclose(grid["com_y_m"], y)].set_index(grid.loc[np.isclose(grid["com_y_m"], y), "com_x_m"].round(9))
@@ -100,7 +106,8 @@ def comparison(results: pd.DataFrame, grid: pd.DataFrame, chain: PlanarChain, ge
         for side in ("backward", "forward"):
             table[f"lip_minus_bsb_{side}_mps"] = table[f"lip_{side}_mps"] - table[f"bsb_{side}_mps"]
         rows.append(table)
-    return pd.concat(rows, ignore_index=True)
+    return pd.concat(rows, ignore_index=True).astype({c: float for c in COMPARISON_COLUMNS
+                                                       if c not in ("mode", "bsb_status_backward", "bsb_status_forward")})
 
 
 def _interval_overlap(lo_a, hi_a, lo_b, hi_b) -> np.ndarray:
@@ -132,7 +139,8 @@ def agreement(table: pd.DataFrame, spacing: float) -> pd.DataFrame:
                          "overstated_share": overstated / bsb_area if bsb_area > 0 else np.nan,
                          "largest_overstated_mps": float(np.max(np.maximum(m_hi - m_lo, 0.0) - common))
                          if len(known) else np.nan})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=["mode", "com_y_m", "measure", "points", "bsb_area_m2ps", "missed_m2ps",
+                                       "overstated_m2ps", "missed_share", "overstated_share", "largest_overstated_mps"])
 
 
 def gait_margins(com: pd.DataFrame, geometry: ContactGeometry, gravity: float, envs: dict) -> pd.DataFrame:
