@@ -81,6 +81,13 @@ def test_the_area_and_its_sensitivity_by_hand():
     assert table.loc["torque_a", "rank"] == 1 and table.loc["friction", "area_change_per_percent_m2ps"] == 0.0
 
 
+def test_a_predicted_area_adds_each_limits_change_times_its_log_change():
+    areas = pd.DataFrame({"mode": "single", "com_y_m": 1.0, "limit": ["torque_a", "torque_b", "friction"],
+                          "area_m2ps": 0.27, "area_change_per_percent_m2ps": [0.0004, 0.0001, 0.0]})
+    predicted = measures.predicted_area(areas, {"torque_a": np.log(2.0), "torque_b": np.log(2.0)})
+    assert predicted["predicted_area_m2ps"].item() == pytest.approx(0.27 + 100 * 0.0005 * np.log(2.0))
+
+
 def test_what_the_lip_misses_and_overstates_by_hand():
     """BSB [-0.5, 1.0] at x = 0 and no balanced state at x = 0.1; the LIP's [0.0, 0.6] and [-0.3, 0.3]:
     missed 0.5 + 0.4 = 0.9 of 1.5 (times the spacing), overstated 0 + 0.6."""

@@ -189,3 +189,16 @@ def area_sensitivities(results: pd.DataFrame, spacing: float) -> pd.DataFrame:
     table["rank"] = table.groupby(["mode", "com_y_m"])["area_change_per_percent_m2ps"].rank(ascending=False,
                                                                                            method="first")
     return table.sort_values(["mode", "com_y_m", "rank"]).reset_index(drop=True)
+
+
+def predicted_area(areas: pd.DataFrame, log_changes: dict[str, float]) -> pd.DataFrame:
+    """Per mode and row: the BSB's area after changing limits by the factors exp(log_changes[limit])
+    (limit -> change of its logarithm), predicted to first order from area_sensitivities' table:
+    the area plus 100 times each limit's change per 1 % times its log change."""
+    rows = []
+    for (mode, y), part in areas.groupby(["mode", "com_y_m"]):
+        per_limit = part.set_index("limit")["area_change_per_percent_m2ps"]
+        change = sum(100.0 * per_limit.get(limit, 0.0) * log_change for limit, log_change in log_changes.items())
+        rows.append({"mode": mode, "com_y_m": y, "area_m2ps": float(part["area_m2ps"].iloc[0]),
+                     "predicted_area_m2ps": float(part["area_m2ps"].iloc[0] + change)})
+    return pd.DataFrame(rows, columns=["mode", "com_y_m", "area_m2ps", "predicted_area_m2ps"])
