@@ -103,6 +103,8 @@ def test_what_the_lip_misses_and_overstates_by_hand():
     assert agreement.loc["lip", "overstated_m2ps"] == pytest.approx(0.06)
     assert agreement.loc["lip", "missed_share"] == pytest.approx(0.6)
     assert agreement.loc["flywheel", "missed_m2ps"] == pytest.approx(0.07)  # [-0.1, 0.7] inside [-0.5, 1.0]
+    assert agreement.loc["lip", "mean_minus_bsb_forward_mps"] == pytest.approx(-0.4)  # the balanced point only
+    assert agreement.loc["lip", "mean_minus_bsb_backward_mps"] == pytest.approx(0.5)
 
 
 def test_the_support_edges_are_the_nlps():

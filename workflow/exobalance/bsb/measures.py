@@ -119,7 +119,9 @@ def agreement(table: pd.DataFrame, spacing: float) -> pd.DataFrame:
     directions (balanced, or no balanced state: an empty interval): the BSB's velocity interval
     the measure calls unbalanced (it is conservative there) and the states it calls balanced that
     the BSB does not (it is optimistic there: the dangerous side), as areas in the (X, v) plane
-    (m^2/s: the intervals' lengths times the grid spacing) and as shares of the BSB's area."""
+    (m^2/s: the intervals' lengths times the grid spacing) and as shares of the BSB's area; and
+    per direction the mean over the balanced points of the measure's bound minus the BSB's (m/s;
+    forward > 0 and backward < 0: the measure allows more there)."""
     rows = []
     for (mode, y), part in table.groupby(["mode", "com_y_m"]):
         known = part[part["bsb_status_forward"].isin(["balanced", "no_balanced_state"])
@@ -133,13 +135,17 @@ def agreement(table: pd.DataFrame, spacing: float) -> pd.DataFrame:
             common = _interval_overlap(lo, hi, m_lo, m_hi)
             missed = float(np.sum(hi - lo - common) * spacing)
             overstated = float(np.sum(np.maximum(m_hi - m_lo, 0.0) - common) * spacing)
-            rows.append({"mode": mode, "com_y_m": y, "measure": measure, "points": len(known),
+            differences = {f"mean_{measure_side}_mps": float(np.mean(
+                (known[f"{measure}_{side}_mps"] - known[f"bsb_{side}_mps"])[balanced])) if balanced.any() else np.nan
+                for side, measure_side in (("forward", "minus_bsb_forward"), ("backward", "minus_bsb_backward"))}
+            rows.append({"mode": mode, "com_y_m": y, "measure": measure, "points": len(known), **differences,
                          "bsb_area_m2ps": bsb_area, "missed_m2ps": missed, "overstated_m2ps": overstated,
                          "missed_share": missed / bsb_area if bsb_area > 0 else np.nan,
                          "overstated_share": overstated / bsb_area if bsb_area > 0 else np.nan,
                          "largest_overstated_mps": float(np.max(np.maximum(m_hi - m_lo, 0.0) - common))
                          if len(known) else np.nan})
-    return pd.DataFrame(rows, columns=["mode", "com_y_m", "measure", "points", "bsb_area_m2ps", "missed_m2ps",
+    return pd.DataFrame(rows, columns=["mode", "com_y_m", "measure", "points", "mean_minus_bsb_forward_mps",
+                                       "mean_minus_bsb_backward_mps", "bsb_area_m2ps", "missed_m2ps",
                                        "overstated_m2ps", "missed_share", "overstated_share", "largest_overstated_mps"])
 
 

@@ -84,6 +84,8 @@ def balance_agreement(table: pd.DataFrame) -> pd.DataFrame:
     """Per mode and measure: how much of the BSB the measure misses and how much it overstates."""
     return pd.DataFrame({"contact": table["mode"], "Y (m)": table["com_y_m"], "measure": table["measure"],
                          "BSB area (m^2/s)": table["bsb_area_m2ps"].round(3),
+                         "forward, mean minus BSB (m/s)": table["mean_minus_bsb_forward_mps"].round(3),
+                         "backward, mean minus BSB (m/s)": table["mean_minus_bsb_backward_mps"].round(3),
                          "BSB it calls unbalanced": (100 * table["missed_share"]).round(0).map("{:.0f} %".format),
                          "it calls balanced, the BSB not": (100 * table["overstated_share"]).round(0)
                          .map("{:.0f} %".format),
