@@ -178,6 +178,16 @@ def test_min_jerk_between_two_points_is_the_quintic():
     np.testing.assert_allclose(spline(2 * s)[:, 0], 1 + 2 * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5), atol=1e-12)
 
 
+def test_min_jerk_with_a_free_end_acceleration_has_no_jerk_there():
+    """Least jerk with the end acceleration left free: the natural condition, zero jerk at that end;
+    the given velocities and the waypoints still hold."""
+    spline = gait.min_jerk([0.0, 0.5, 1.0], np.array([[0.0], [0.4], [1.0]]), (None, None), ([0.3], gait.FREE))
+    assert spline(1.0, 3)[0] == pytest.approx(0.0, abs=1e-9) and spline(1.0, 1)[0] == pytest.approx(0.3)
+    assert spline(0.5)[0] == pytest.approx(0.4) and abs(spline(1.0, 2)[0]) > 0.1
+    at_rest = gait.min_jerk([0.0, 0.5, 1.0], np.array([[0.0], [0.4], [1.0]]))
+    assert at_rest(1.0, 2)[0] == pytest.approx(0.0, abs=1e-9)
+
+
 def test_measured_trajectories_feed_the_same_tables(setup):
     """The example measured-gait file (the generated gait at 20 Hz) is read back to its angles."""
     _, joints, _, trajectories, _ = setup

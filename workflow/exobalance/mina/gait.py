@@ -98,7 +98,7 @@ def min_jerk(times, values, start=(None, None), end=(None, None)) -> BSpline:
     zero = np.zeros(np.asarray(values).shape[1:])
 
     def conditions(rate, acceleration):
-        second = (3, zero) if isinstance(acceleration, str) else (2, zero if acceleration is None else acceleration)
+        second = (3, zero) if acceleration is FREE else (2, zero if acceleration is None else acceleration)
         return [(1, zero if rate is None else np.asarray(rate, float)), second]
 
     return make_interp_spline(times, values, k=5, bc_type=(conditions(*start), conditions(*end)))
@@ -207,9 +207,9 @@ def generate(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geometry: Con
 def _step(chain: PlanarChain, joints: JointMap, spec: GaitSpec, geometry: ContactGeometry, end_pose: np.ndarray,
           pitch_end: float, stance_end_rates: np.ndarray) -> pd.DataFrame:
     """The step whose stance leg lands with the rates `stance_end_rates` (theta_2..4 at the end of
-    the swing). The transfer starts in the mirror image
-    of the end state: pose and rates, the swing foot at rest at landing. rest_at_phase_boundaries:
-    every joint at rest at both ends of each phase (a spline per phase)."""
+    the swing). The transfer starts in the mirror image of the end state, pose and rates, the swing
+    foot at rest at landing. rest_at_phase_boundaries: every joint at rest at both ends of each
+    phase (a spline per phase)."""
     Tt, Ts = spec.transfer_duration, spec.swing_duration
     transfer_start = joints.mirror(end_pose[:, None])[:, 0]
     swing_rates = resting_foot_rates(chain, end_pose, stance_end_rates)
