@@ -1,5 +1,6 @@
 """Stage bsb_summary: balanced X ranges and the paper's claims, the gait against the BSBs, Figures 11-12."""
 import pandas as pd
+from exobalance.bsb import measures
 from exobalance.bsb import summary as bsb_summary
 from exobalance.core import compare, figures, stage
 from exobalance.mina import workspace
@@ -17,6 +18,7 @@ def main(smk):
     starts = pd.concat([pd.read_parquet(path) for path in [*smk.input.sweep_starts, *smk.input.refined_starts]],
                        ignore_index=True)
     geometry = workspace.ContactGeometry.from_table(tables["foot_and_gait"].iloc[0], smk.params.max_heel_up_deg)
+    supports = {mode: measures.support_edges(geometry, mode) for mode in results}
     limits = {mode: summary.loc[(summary["mode"] == mode) & summary["quantity"].isin(
         ["workspace_x_min", "workspace_x_max"]), "value"].tolist() for mode in results}
     sweep_envs = {mode: bsb_summary.envelope(results[mode], y, "sweep_") for mode in results}
@@ -26,7 +28,7 @@ def main(smk):
                      "starts": starts, "start_summary": bsb_summary.start_summary(starts), "binding": binding,
                      "enclosure": bsb_summary.enclosure(envs, binding)},
         texts={"paper_markdown": compare.to_markdown(paper)},
-        figures={"fig11": figures.bsb_state_space(envs, limits, geometry, sweep_envs),
+        figures={"fig11": figures.bsb_state_space(envs, limits, supports, sweep_envs),
                  "fig12": figures.gait_against_bsb(envs, com), "binding": figures.binding_limits(binding)})
 
 

@@ -88,7 +88,8 @@ def comparison(results: pd.DataFrame, grid: pd.DataFrame, chain: PlanarChain, ge
     rows = [pd.DataFrame(columns=COMPARISON_COLUMNS)]  # a mode without points: typed and empty
     for y in sorted(set(results["com_y_m"])):
         env = envelope(results, y)
-        at = grid[np.isclose(grid["com_y_m"], y)].set_index(grid.loc[np.isclose(grid["com_y_m"], y), "com_x_m"].round(9))
+        at = grid[np.isclose(grid["com_y_m"], y)]
+        at = at.set_index(at["com_x_m"].round(9))
         reach = at.loc[env["com_x_m"].round(9), [f"theta_{k}_rad" for k in range(2, 8)]].to_numpy(float)
         fly = flywheel_parameters(chain, reach, hip_limits)
         delta = flywheel_margin(fly["hip_torque_Nm"], fly["upper_body_inertia_kgm2"], fly["hip_room_rad"], mass,

@@ -99,10 +99,8 @@ def summary(results: dict, xranges: dict, y: float) -> pd.DataFrame:
     contact BSB lies inside the single contact BSB where both exist (paper: yes)."""
     envs = {mode: envelope(results[mode], y) for mode in results}
     rows = [r for mode in results for r in _rows_of_mode(mode, results[mode], envs[mode], xranges[mode], y)]
-    both = envs["double"][envs["double"]["balanced"]].merge(envs["single"][envs["single"]["balanced"]], on="com_x_m",
-                                                             suffixes=("_double", "_single"))
-    excess = np.maximum(both["v_forward_mps_double"] - both["v_forward_mps_single"],
-                        both["v_backward_mps_single"] - both["v_backward_mps_double"])
+    excess = enclosure(envs).groupby("com_x_m")["double_beyond_single_mps"].max()  # per common point
+    both = excess.index
     rows += [("both", "common_balanced_points", float(len(both)), "points", "grid X balanced in both modes"),
              ("both", "double_outside_single_max", float(excess.max()) if len(both) else np.nan, "m/s",
               "largest amount by which the double BSB leaves the single BSB (<= 0: inside)"),
@@ -111,14 +109,15 @@ def summary(results: dict, xranges: dict, y: float) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["mode", "quantity", "value", "unit", "meaning"])
 
 
-def enclosure(envs: dict, binding: pd.DataFrame) -> pd.DataFrame:
+def enclosure(envs: dict, binding: pd.DataFrame | None = None) -> pd.DataFrame:
     """Per grid X balanced in both modes and per direction: how far the double contact BSB's
     extremum lies beyond the single contact one's (m/s; > 0: outside it, the paper says <= 0), and
-    the limit that binds most there in each mode (binding_limits' rank 1)."""
+    the limit that binds most there in each mode (binding_limits' rank 1; none without `binding`)."""
     both = envs["double"][envs["double"]["balanced"]].merge(envs["single"][envs["single"]["balanced"]], on="com_x_m",
                                                              suffixes=("_double", "_single"))
-    top = binding[binding["rank"] == 1]
-    top = top.set_index([top["mode"], top["direction"], top["com_x_m"].round(9)])["limit"]
+    top = binding[binding["rank"] == 1] if binding is not None else pd.DataFrame(
+        columns=["mode", "direction", "com_x_m", "limit"])
+    top = top.set_index([top["mode"], top["direction"], top["com_x_m"].astype(float).round(9)])["limit"]
     rows = []
     for r in both.itertuples():
         for direction, sign in (("forward", 1.0), ("backward", -1.0)):

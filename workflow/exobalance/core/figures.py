@@ -142,12 +142,11 @@ def _unbalanced_note(fig):
              "backward just below)", ha="center", va="bottom", fontsize=7)
 
 
-def bsb_state_space(envs: dict, workspace_x: dict, geometry, sweep_envs: dict | None = None) -> plt.Figure:
+def bsb_state_space(envs: dict, workspace_x: dict, support: dict, sweep_envs: dict | None = None) -> plt.Figure:
     """Figure 11: single and double contact BSBs in the X state space (COM X, COM X velocity), the
-    workspace X limits of the row and the base of support; dotted, the coarse sweep's boundary
-    (`sweep_envs`) that the converged mesh refines."""
+    workspace X limits of the row and the base of support (`support`: mode -> (rear, front) X);
+    dotted, the coarse sweep's boundary (`sweep_envs`) that the converged mesh refines."""
     fig, axes = plt.subplots(1, 2, figsize=(13, 6.0), sharey=True)
-    support = {"single": (-geometry.heel_a, geometry.toe_b), "double": (geometry.metatarsal_x, geometry.toe_b)}
     for ax, mode in zip(axes, ("single", "double")):
         _bsb_band(ax, envs[mode], mode)
         if sweep_envs is not None:
